@@ -1,0 +1,3 @@
+add_subdirectory(perception)
+add_subdirectory(laser)
+add_subdirectory(decision)

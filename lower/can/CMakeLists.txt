@@ -1,0 +1,1 @@
+# CAN transports: SocketCAN and SLCAN behind relay::can::CanTransport.

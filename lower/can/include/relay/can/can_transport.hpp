@@ -1,0 +1,32 @@
+#pragma once
+
+#include <functional>
+#include <string>
+#include <string_view>
+#include <system_error>
+
+#include "relay/can/can_frame.hpp"
+
+namespace relay::can {
+
+// A CAN bus as seen by the drive layer: frames in, frames out, on the caller's io_context.
+// Implementations: SocketCAN (CAN_RAW) and SLCAN over a serial port. All callbacks run on the
+// io_context thread that the transport was constructed with; no method is thread-safe.
+class CanTransport {
+ public:
+  using FrameHandler = std::function<void(const CanFrame&)>;
+  // A transport error that ends reception (device unplugged, adapter error reply, ...).
+  using ErrorHandler = std::function<void(const std::error_code&, std::string_view what)>;
+
+  virtual ~CanTransport() = default;
+
+  // Opens the device and starts reading; throws std::runtime_error with context on failure.
+  virtual void open(FrameHandler on_frame, ErrorHandler on_error) = 0;
+  // Queues one frame for transmission; frames go out in the order they were queued.
+  virtual void send(const CanFrame& frame) = 0;
+  virtual void close() = 0;
+  // Human-readable name of the bus, e.g. "socketcan:can0" or "slcan:/dev/ttyACM0@500k".
+  virtual std::string name() const = 0;
+};
+
+}  // namespace relay::can

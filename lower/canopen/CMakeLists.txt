@@ -1,0 +1,1 @@
+# Filled in by the lower/canopen work.

@@ -1,0 +1,4 @@
+# Simulators of the real peers (laser, drives) and the world they share; used by tests and demos.
+add_subdirectory(world)
+add_subdirectory(laser)
+add_subdirectory(drive)

@@ -1,0 +1,8 @@
+add_subdirectory(db)
+add_subdirectory(can)
+add_subdirectory(vm)
+add_subdirectory(lower)
+add_subdirectory(perception)
+add_subdirectory(laser)
+add_subdirectory(decision)
+add_subdirectory(sim)
