@@ -10,6 +10,11 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12 reports -Wrestrict inside libstdc++ for `"literal" + std::string&&` (GCC bug 105329), a
+# false positive in code that is correct; newer GCC no longer does.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 
 include(GNUInstallDirs)
 
@@ -31,6 +36,7 @@ set(RELAY_PG_LOCAL_DIR "${PROJECT_SOURCE_DIR}/.pg-local" CACHE PATH
 
 add_subdirectory(shared)
 add_subdirectory(shared/mecanum)
+add_subdirectory(shared/cli)
 add_subdirectory(db)
 add_subdirectory(report)
 add_subdirectory(db/cli)

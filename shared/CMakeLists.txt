@@ -2,6 +2,7 @@
 add_library(relay_shared
   src/movement_mode.cpp
   src/command.cpp
+  src/summary_stats.cpp
 )
 add_library(relay::shared ALIAS relay_shared)
 target_include_directories(relay_shared PUBLIC

@@ -1,1 +1,18 @@
-# relay-db
+# relay-db: migrations, named history queries and the write benchmark.
+add_library(relay_db_cli
+  src/table_printer.cpp
+  src/named_queries.cpp
+  src/scan_rows.cpp
+  src/write_methods.cpp
+  src/migrate_command.cpp
+  src/query_command.cpp
+  src/bench_writes_command.cpp
+)
+add_library(relay::db_cli ALIAS relay_db_cli)
+target_include_directories(relay_db_cli PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(relay_db_cli PUBLIC relay::db relay::cli PRIVATE relay::report spdlog::spdlog)
+
+add_executable(relay-db relay_db_main.cpp)
+target_link_libraries(relay-db PRIVATE relay::db_cli relay::cli)
+install(TARGETS relay-db RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

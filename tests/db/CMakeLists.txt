@@ -1,1 +1,21 @@
-# db tests
+# Database tests: each runs against a real PostgreSQL server (the embedded cluster that the test
+# command starts), in a database of its own that is dropped afterwards.
+add_library(relay_test_database STATIC test_database.cpp process.cpp)
+target_include_directories(relay_test_database PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(relay_test_database PUBLIC relay::db GTest::gtest)
+target_compile_definitions(relay_test_database PUBLIC
+  RELAY_PG_LOCAL_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/pg-local"
+  RELAY_SCHEMA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/schema")
+
+add_executable(db_tests
+  migrator_test.cpp
+  copy_pipeline_test.cpp
+  connection_test.cpp
+  roles_test.cpp
+  schema_test.cpp
+  relay_db_cli_test.cpp
+)
+target_link_libraries(db_tests PRIVATE relay_test_database relay::db GTest::gtest_main)
+target_compile_definitions(db_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay-db>")
+add_dependencies(db_tests relay-db)
+gtest_discover_tests(db_tests TEST_PREFIX "db." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS db)

@@ -27,8 +27,8 @@ struct Command {
   std::int64_t seq = 0;
   TimePoint issued_at{};
   TimePoint expires_at{};
-  std::string kind;       // "mode" or "twist"
-  std::string mode_text;  // a MovementMode spelling when kind == "mode"
+  std::string kind;                 // "mode" or "twist"
+  std::string mode_text;            // a MovementMode spelling when kind == "mode"
   std::optional<double> speed_mps;  // magnitude for mode commands
   Twist twist;                      // for twist commands
   std::string rule;                 // which host rule produced the command

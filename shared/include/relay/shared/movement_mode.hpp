@@ -22,9 +22,9 @@ enum class MovementMode {
 };
 
 inline constexpr std::array<MovementMode, 11> kAllMovementModes = {
-    MovementMode::kForward,      MovementMode::kBackward,      MovementMode::kLeft,
-    MovementMode::kRight,        MovementMode::kLeftForward,   MovementMode::kRightBackward,
-    MovementMode::kRightForward, MovementMode::kLeftBackward,  MovementMode::kClockwise,
+    MovementMode::kForward,       MovementMode::kBackward,     MovementMode::kLeft,
+    MovementMode::kRight,         MovementMode::kLeftForward,  MovementMode::kRightBackward,
+    MovementMode::kRightForward,  MovementMode::kLeftBackward, MovementMode::kClockwise,
     MovementMode::kAnticlockwise, MovementMode::kStop,
 };
 

@@ -1,0 +1,14 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace relay::dbcli {
+
+// The subcommands of relay-db. Each takes the arguments after its name and returns an exit code
+// from relay::cli::ExitCode; usage errors are thrown as cli::UsageError.
+int migrate_command(const std::vector<std::string>& args);
+int query_command(const std::vector<std::string>& args);
+int bench_writes_command(const std::vector<std::string>& args);
+
+}  // namespace relay::dbcli

@@ -1,0 +1,41 @@
+#include <iostream>
+
+#include "relay/cli/cli.hpp"
+#include "relay/dbcli/commands.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: relay-db COMMAND [options]\n"
+    "  migrate           apply schema/NNN_*.sql migrations (--status lists them)\n"
+    "  query NAME        run a named history query (query --list)\n"
+    "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
+    "every command takes --db DSN (else $RELAY_DB, else the embedded cluster), --log-level, "
+    "--help\n";
+
+int dispatch(const std::vector<std::string>& args) {
+  using namespace relay;
+  if (args.empty()) throw cli::UsageError("no command given (relay-db --help)");
+  const std::string& command = args[0];
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << kUsage;
+    return cli::kExitOk;
+  }
+  if (command == "migrate") return dbcli::migrate_command(rest);
+  if (command == "query") return dbcli::query_command(rest);
+  if (command == "bench") {
+    if (rest.empty() || rest[0] != "writes") {
+      throw cli::UsageError("bench: the benchmark is \"bench writes\"");
+    }
+    return dbcli::bench_writes_command({rest.begin() + 1, rest.end()});
+  }
+  throw cli::UsageError("unknown command \"" + command + "\" (relay-db --help)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return relay::cli::run_main(
+      "relay-db", [&] { return dispatch(std::vector<std::string>(argv + 1, argv + argc)); });
+}

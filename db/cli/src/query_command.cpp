@@ -1,0 +1,75 @@
+#include <iostream>
+
+#include "relay/cli/cli.hpp"
+#include "relay/db/connection.hpp"
+#include "relay/db/dsn.hpp"
+#include "relay/dbcli/commands.hpp"
+#include "relay/dbcli/named_queries.hpp"
+#include "relay/dbcli/table_printer.hpp"
+
+namespace relay::dbcli {
+
+namespace {
+
+std::string list_queries() {
+  std::string out;
+  for (const NamedQuery& q : named_queries()) {
+    out += "  " + q.name + std::string(q.name.size() < 20 ? 20 - q.name.size() : 1, ' ') +
+           q.description + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+int query_command(const std::vector<std::string>& args) {
+  namespace po = cli::po;
+  po::options_description options("relay-db query NAME [options]");
+  options.add_options()("name", po::value<std::string>(), "query name")(
+      "db", po::value<std::string>(), "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
+      "robot", po::value<int>()->default_value(1), "robot id")(
+      "from", po::value<std::string>()->default_value("-infinity"), "start time (timestamptz)")(
+      "to", po::value<std::string>()->default_value("infinity"), "end time (timestamptz)")(
+      "at", po::value<std::string>()->default_value("now"), "time to look near (timestamptz)")(
+      "format", po::value<std::string>()->default_value("table"), "table or csv")(
+      "list", "list the named queries");
+  cli::add_common_options(options);
+  po::positional_options_description positional;
+  positional.add("name", 1);
+  const po::variables_map vm = cli::parse(options, args, positional);
+  if (vm.count("help") || vm.count("list")) {
+    std::cout << options << "\nqueries:\n" << list_queries();
+    return cli::kExitOk;
+  }
+  cli::apply_log_level(vm);
+  if (!vm.count("name")) throw cli::UsageError("query: name a query (relay-db query --list)");
+  const NamedQuery* query = find_named_query(vm["name"].as<std::string>());
+  if (query == nullptr) {
+    throw cli::UsageError("query: unknown query \"" + vm["name"].as<std::string>() +
+                          "\" (relay-db query --list)");
+  }
+  const OutputFormat format = parse_output_format(vm["format"].as<std::string>());
+  db::Params params;
+  for (const std::string& flag : query->flags) {
+    if (flag == "robot") {
+      params.add(static_cast<std::int64_t>(vm["robot"].as<int>()));
+    } else {
+      params.add(vm[flag].as<std::string>());
+    }
+  }
+  const std::optional<std::string> dsn_flag =
+      vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt;
+  db::Connection conn(db::resolve_dsn(dsn_flag));
+  db::Result result;
+  try {
+    result = conn.exec(query->sql, params);
+  } catch (const db::DbError& e) {
+    // 22007/22008: a --from/--to/--at the server cannot read as a time is the user's input.
+    if (e.sqlstate() == "22007" || e.sqlstate() == "22008") throw cli::UsageError(e.what());
+    throw;
+  }
+  print_result(std::cout, result, format);
+  return cli::kExitOk;
+}
+
+}  // namespace relay::dbcli

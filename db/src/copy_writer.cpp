@@ -1,0 +1,131 @@
+#include "relay/db/copy_writer.hpp"
+
+#include <libpq-fe.h>
+
+#include <array>
+#include <charconv>
+
+namespace relay::db {
+
+namespace {
+constexpr std::size_t kFlushBytes = 256 * 1024;
+}
+
+CopyWriter::CopyWriter(Connection& conn, const std::string& copy_sql, int columns)
+    : conn_(conn), columns_(columns) {
+  Result r = conn_.exec(copy_sql);
+  if (PQresultStatus(r.get()) != PGRES_COPY_IN) {
+    throw DbError("\"" + copy_sql + "\" did not start COPY FROM STDIN");
+  }
+  buffer_.reserve(kFlushBytes + 4096);
+}
+
+CopyWriter::~CopyWriter() {
+  if (active_) {
+    try {
+      abort("copy writer destroyed before finish()");
+    } catch (const DbError&) {
+      // The connection is already broken; the server drops the unfinished COPY with it.
+    }
+  }
+}
+
+void CopyWriter::separator() {
+  if (fields_in_row_ > 0) buffer_.push_back('\t');
+  ++fields_in_row_;
+}
+
+CopyWriter& CopyWriter::field(std::string_view text) {
+  separator();
+  for (char c : text) {
+    switch (c) {
+      case '\\':
+        buffer_ += "\\\\";
+        break;
+      case '\t':
+        buffer_ += "\\t";
+        break;
+      case '\n':
+        buffer_ += "\\n";
+        break;
+      case '\r':
+        buffer_ += "\\r";
+        break;
+      default:
+        buffer_.push_back(c);
+    }
+  }
+  return *this;
+}
+
+CopyWriter& CopyWriter::field(std::int64_t value) {
+  separator();
+  std::array<char, 24> buf{};
+  const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), value);
+  buffer_.append(buf.data(), end);
+  return *this;
+}
+
+CopyWriter& CopyWriter::field(double value) {
+  separator();
+  std::array<char, 32> buf{};
+  const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), value);
+  buffer_.append(buf.data(), end);
+  return *this;
+}
+
+CopyWriter& CopyWriter::null() {
+  separator();
+  buffer_ += "\\N";
+  return *this;
+}
+
+void CopyWriter::end_row() {
+  if (fields_in_row_ != columns_) {
+    const std::string what = "COPY row " + std::to_string(rows_ + 1) + " has " +
+                             std::to_string(fields_in_row_) + " fields, expected " +
+                             std::to_string(columns_);
+    abort(what);
+    throw DbError(what + "; nothing of this COPY was stored");
+  }
+  buffer_.push_back('\n');
+  fields_in_row_ = 0;
+  ++rows_;
+  if (buffer_.size() >= kFlushBytes) flush(false);
+}
+
+void CopyWriter::flush(bool force) {
+  if (buffer_.empty() && !force) return;
+  if (PQputCopyData(conn_.native(), buffer_.data(), static_cast<int>(buffer_.size())) != 1) {
+    active_ = false;
+    throw ConnectionError("sending COPY data: " + one_line(PQerrorMessage(conn_.native())));
+  }
+  buffer_.clear();
+}
+
+std::int64_t CopyWriter::finish() {
+  if (!active_) throw DbError("COPY already finished or aborted");
+  if (fields_in_row_ != 0) end_row();
+  flush(false);
+  active_ = false;
+  if (PQputCopyEnd(conn_.native(), nullptr) != 1) {
+    throw ConnectionError("ending COPY: " + one_line(PQerrorMessage(conn_.native())));
+  }
+  Result result(PQgetResult(conn_.native()));
+  // Drain so the connection is ready for the next command.
+  while (pg_result* extra = PQgetResult(conn_.native())) PQclear(extra);
+  if (PQresultStatus(result.get()) != PGRES_COMMAND_OK) {
+    throw_result_error(result.get(), "COPY failed", conn_.ok());
+  }
+  return result.affected_rows();
+}
+
+void CopyWriter::abort(const std::string& reason) {
+  if (!active_) return;
+  active_ = false;
+  buffer_.clear();
+  PQputCopyEnd(conn_.native(), reason.c_str());
+  while (pg_result* r = PQgetResult(conn_.native())) PQclear(r);
+}
+
+}  // namespace relay::db

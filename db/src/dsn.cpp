@@ -1,0 +1,43 @@
+#include "relay/db/dsn.hpp"
+
+#include <libpq-fe.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <stdexcept>
+
+namespace relay::db {
+
+std::string resolve_dsn(const std::optional<std::string>& from_flag) {
+  if (from_flag && !from_flag->empty()) return *from_flag;
+  if (const char* env = std::getenv("RELAY_DB"); env != nullptr && *env != '\0') return env;
+  const char* dir_env = std::getenv("RELAY_PG_DIR");
+  const std::string dir = (dir_env != nullptr && *dir_env != '\0') ? dir_env : RELAY_PG_LOCAL_DIR;
+  std::ifstream file(dir + "/dsn");
+  std::string dsn;
+  if (file && std::getline(file, dsn) && !dsn.empty()) return dsn;
+  throw std::runtime_error(
+      "no database given: pass --db DSN, set RELAY_DB, or start the embedded cluster with "
+      "deploy/pg-local start");
+}
+
+std::string redact_dsn(const std::string& dsn) {
+  char* error = nullptr;
+  PQconninfoOption* options = PQconninfoParse(dsn.c_str(), &error);
+  if (options == nullptr) {
+    if (error != nullptr) PQfreemem(error);
+    return "<unparseable DSN>";
+  }
+  std::string out;
+  for (PQconninfoOption* o = options; o->keyword != nullptr; ++o) {
+    if (o->val == nullptr || *o->val == '\0') continue;
+    if (!out.empty()) out += ' ';
+    out += o->keyword;
+    out += '=';
+    out += std::string(o->keyword) == "password" ? "********" : o->val;
+  }
+  PQconninfoFree(options);
+  return out;
+}
+
+}  // namespace relay::db

@@ -1,0 +1,194 @@
+#include <gtest/gtest.h>
+
+#include "relay/db/copy_writer.hpp"
+#include "relay/db/pipeline.hpp"
+#include "relay/db/transaction.hpp"
+#include "test_database.hpp"
+
+namespace relay {
+namespace {
+
+constexpr const char* kCopyPoints =
+    "COPY laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") FROM STDIN";
+
+std::int64_t count(db::Connection& conn, const std::string& table) {
+  return conn.exec("SELECT count(*) FROM " + table).int64(0, 0);
+}
+
+TEST(CopyWriter, RoundTripsValuesNullsAndAwkwardText) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  const std::string awkward = "tab\there\nnewline \\backslash \"quote\" é";
+  {
+    db::CopyWriter copy(conn,
+                        "COPY detections (robot_id, frame_seq, kind, idx, \"time\", box_x, "
+                        "corners, score, inliers) FROM STDIN",
+                        9);
+    copy.field(7)
+        .field(std::int64_t{1})
+        .field("target")
+        .field(0)
+        .field("2026-01-02 03:04:05.678+00");
+    copy.field(-12).field("{1.5,2.25,3,4,5,6,7,8}").field(0.1 + 0.2).field(42);
+    copy.end_row();
+    copy.field(7).field(std::int64_t{1}).field("moving").field(0).field("2026-01-02 03:04:05+00");
+    copy.null().null().null().null();
+    copy.end_row();
+    EXPECT_EQ(copy.finish(), 2);
+  }
+  db::Result r = conn.exec(
+      "SELECT box_x, corners[2], score, inliers, box_y IS NULL FROM detections WHERE kind = "
+      "'target'");
+  EXPECT_EQ(r.int64(0, 0), -12);
+  EXPECT_DOUBLE_EQ(r.float64(0, 1), 2.25);
+  EXPECT_DOUBLE_EQ(r.float64(0, 2), 0.1 + 0.2);  // shortest round-trip text loses nothing
+  EXPECT_EQ(r.int64(0, 3), 42);
+  db::Result nulls = conn.exec(
+      "SELECT box_x IS NULL, corners IS NULL, score IS NULL FROM detections WHERE "
+      "kind = 'moving'");
+  EXPECT_EQ(nulls.text(0, 0), "t");
+  EXPECT_EQ(nulls.text(0, 1), "t");
+  EXPECT_EQ(nulls.text(0, 2), "t");
+
+  {
+    db::CopyWriter copy(conn, kCopyPoints, 6);
+    copy.field(1).field(std::int64_t{9}).field(0).field(1000).field(25).field(awkward);
+    copy.end_row();
+    copy.finish();
+  }
+  EXPECT_EQ(conn.exec("SELECT \"time\" FROM laser_points WHERE scan_seq = 9").text(0, 0), awkward);
+}
+
+TEST(CopyWriter, Varchar50BoundIsEnforcedAndTheWholeBatchIsRefused) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  {
+    db::CopyWriter copy(conn, kCopyPoints, 6);
+    copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field(std::string(50, 'x'));
+    copy.end_row();
+    EXPECT_EQ(copy.finish(), 1);
+  }
+  db::CopyWriter copy(conn, kCopyPoints, 6);
+  for (int step = 0; step < 100; ++step) {
+    copy.field(1).field(std::int64_t{2}).field(step).field(1).field(1);
+    copy.field(std::string(step == 99 ? 51 : 10, 'y'));
+    copy.end_row();
+  }
+  try {
+    copy.finish();
+    FAIL() << "a 51-character time was stored in varchar(50)";
+  } catch (const db::DbError& e) {
+    EXPECT_EQ(e.sqlstate(), "22001") << e.what();
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 1);
+  EXPECT_EQ(conn.exec("SELECT 1").int64(0, 0), 1);  // the connection is still usable
+}
+
+TEST(CopyWriter, MalformedRowAbortsTheCopyAndStoresNothing) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  {
+    db::CopyWriter copy(conn, kCopyPoints, 6);
+    copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field("ok");
+    copy.end_row();
+    copy.field(1).field(std::int64_t{1}).field(1).field(1);  // two fields short
+    try {
+      copy.end_row();
+      FAIL() << "a short row was accepted";
+    } catch (const db::DbError& e) {
+      EXPECT_NE(std::string(e.what()).find("4 fields, expected 6"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 0);
+
+  {
+    db::CopyWriter copy(conn, kCopyPoints, 6);
+    copy.field(1).field(std::int64_t{1}).field(0).field("not a number").field(1).field("t");
+    copy.end_row();
+    try {
+      copy.finish();
+      FAIL() << "a non-integer was stored";
+    } catch (const db::DbError& e) {
+      EXPECT_EQ(e.sqlstate(), "22P02") << e.what();
+    }
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 0);
+}
+
+TEST(CopyWriter, DestroyedWithoutFinishStoresNothing) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  {
+    db::CopyWriter copy(conn, kCopyPoints, 6);
+    copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field("t");
+    copy.end_row();
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 0);
+}
+
+TEST(Pipeline, RoundTripsInOneTransaction) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  conn.prepare("insert_point",
+               "INSERT INTO laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
+               "VALUES ($1, $2, $3, $4, $5, $6)");
+  {
+    db::Pipeline pipeline(conn);
+    pipeline.send("BEGIN");
+    for (int step = 0; step < 1081; ++step) {
+      db::Params p;
+      p.add(3).add(std::int64_t{5}).add(step).add(1000 + step).add(125).add("2026-01-01");
+      pipeline.send_prepared("insert_point", p);
+    }
+    pipeline.send("COMMIT");
+    EXPECT_EQ(pipeline.sync(), 1081);
+  }
+  EXPECT_EQ(conn.exec("SELECT sum(data) FROM laser_points").int64(0, 0),
+            1081 * 1000 + 1080 * 1081 / 2);
+}
+
+TEST(Pipeline, ErrorMidwayRollsBackAndIsReportedWithSqlstate) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  conn.prepare("insert_point",
+               "INSERT INTO laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
+               "VALUES ($1, $2, $3, $4, $5, $6)");
+  {
+    db::Pipeline pipeline(conn);
+    pipeline.send("BEGIN");
+    for (int step = 0; step < 10; ++step) {
+      db::Params p;
+      // step 5 repeats step 4: a primary key violation in the middle of the batch
+      p.add(3).add(std::int64_t{5}).add(step == 5 ? 4 : step).add(1).add(1).add("t");
+      pipeline.send_prepared("insert_point", p);
+    }
+    pipeline.send("COMMIT");
+    try {
+      pipeline.sync();
+      FAIL() << "duplicate key accepted";
+    } catch (const db::DbError& e) {
+      EXPECT_EQ(e.sqlstate(), "23505") << e.what();
+    }
+  }
+  // The failed batch was rolled back as a unit and the connection is ready for more.
+  EXPECT_EQ(count(conn, "laser_points"), 0);
+}
+
+TEST(Transaction, RollsBackWhenNotCommitted) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  {
+    db::Transaction tx(conn);
+    conn.exec("INSERT INTO laser_points VALUES (1, 1, 0, 1, 1, 't')");
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 0);
+  {
+    db::Transaction tx(conn);
+    conn.exec("INSERT INTO laser_points VALUES (1, 1, 0, 1, 1, 't')");
+    tx.commit();
+  }
+  EXPECT_EQ(count(conn, "laser_points"), 1);
+}
+
+}  // namespace
+}  // namespace relay
