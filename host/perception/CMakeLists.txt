@@ -1,1 +1,33 @@
-# Filled in by the host/perception work.
+# Host perception: frame sources, GMM motion detection, our SURF (cv::Feature2D), target
+# recognition with RANSAC, window of attention, dynamic obstacles, grasp bins, per-frame pipeline
+# and its benchmark. Knows nothing about the database: results leave through DetectionSink.
+add_library(relay_perception
+  src/attention_tracker.cpp
+  src/bar_chart.cpp
+  src/detection.cpp
+  src/detection_sink.cpp
+  src/dynamic_obstacle_detector.cpp
+  src/feature_matching.cpp
+  src/grasp_bin_selector.cpp
+  src/motion_detector.cpp
+  src/overlay.cpp
+  src/perception_bench.cpp
+  src/perception_pipeline.cpp
+  src/scene_synthesizer.cpp
+  src/surf.cpp
+  src/target_recognizer.cpp
+  src/video_capture_source.cpp
+)
+add_library(relay::perception ALIAS relay_perception)
+target_include_directories(relay_perception PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(relay_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_compile_features(relay_perception PUBLIC cxx_std_20)
+target_link_libraries(relay_perception
+  PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  PRIVATE spdlog::spdlog Boost::program_options)
+
+add_executable(relay-bench-perception apps/bench_perception_main.cpp)
+target_link_libraries(relay-bench-perception PRIVATE relay::perception)
+install(TARGETS relay-bench-perception RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+

@@ -76,39 +76,14 @@ TEST(Connection, NotificationArrivesAfterCommitOnly) {
   EXPECT_EQ(n->payload, "7");
 }
 
-// A cluster of the test's own, so restarting it cannot disturb the other tests.
-class PrivateCluster {
- public:
-  PrivateCluster()
-      : dir_(std::filesystem::temp_directory_path() / ("relay_pg_" + testing::unique_suffix())) {
-    const auto r = run("start");
-    if (r.exit_code != 0) throw std::runtime_error("pg-local start failed: " + r.output);
-    dsn_ = r.output.substr(0, r.output.find('\n'));
-  }
-  ~PrivateCluster() {
-    run("stop");
-    const std::string location = dir_.string() + "/cluster-location";
-    testing::run_process("rm -rf \"$(cat '" + location + "')\" '" + dir_.string() + "'");
-  }
-  testing::ProcessResult run(const std::string& verb) const {
-    return testing::run_process("RELAY_PG_DIR='" + dir_.string() + "' " RELAY_PG_LOCAL_SCRIPT " " +
-                                verb + " | tail -n 1");
-  }
-  const std::string& dsn() const { return dsn_; }
-
- private:
-  std::filesystem::path dir_;
-  std::string dsn_;
-};
-
 TEST(Connection, RecoversAfterServerRestart) {
-  PrivateCluster cluster;
+  testing::PrivateCluster cluster;
   db::Connection conn(cluster.dsn());
   conn.prepare("two", "SELECT 1 + $1::int");
   conn.listen("relay_commands");
   EXPECT_EQ(conn.exec_prepared("two", db::Params().add(1)).int64(0, 0), 2);
 
-  ASSERT_EQ(cluster.run("restart").exit_code, 0);
+  ASSERT_EQ(cluster.run("restart"), 0);
 
   EXPECT_THROW(conn.exec_prepared("two", db::Params().add(1)), db::ConnectionError);
   EXPECT_FALSE(conn.ok());

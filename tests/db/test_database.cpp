@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -57,6 +58,28 @@ TestDatabase::~TestDatabase() {
   } catch (const std::exception&) {
     // A test that broke the server leaves the database behind; the next cluster init drops it.
   }
+}
+
+}  // namespace relay::testing
+
+namespace relay::testing {
+
+PrivateCluster::PrivateCluster()
+    : dir_(std::filesystem::temp_directory_path() / ("relay_pg_" + unique_suffix())) {
+  const ProcessResult r =
+      run_process("RELAY_PG_DIR='" + dir_ + "' " RELAY_PG_LOCAL_SCRIPT " start | tail -n 1");
+  if (r.exit_code != 0) throw std::runtime_error("pg-local start failed: " + r.output);
+  dsn_ = r.output.substr(0, r.output.find('\n'));
+}
+
+PrivateCluster::~PrivateCluster() {
+  run("stop");
+  const std::string location = dir_ + "/cluster-location";
+  run_process("rm -rf \"$(cat '" + location + "')\" '" + dir_ + "'");
+}
+
+int PrivateCluster::run(const std::string& verb) const {
+  return run_process("RELAY_PG_DIR='" + dir_ + "' " RELAY_PG_LOCAL_SCRIPT " " + verb).exit_code;
 }
 
 }  // namespace relay::testing

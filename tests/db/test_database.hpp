@@ -28,6 +28,24 @@ class TestDatabase {
   std::string dsn_;
 };
 
+// A PostgreSQL cluster of the test's own (deploy/pg-local with a private RELAY_PG_DIR), so that
+// stopping or restarting it cannot disturb other tests. Removed with all its files at the end.
+class PrivateCluster {
+ public:
+  PrivateCluster();
+  PrivateCluster(const PrivateCluster&) = delete;
+  PrivateCluster& operator=(const PrivateCluster&) = delete;
+  ~PrivateCluster();
+
+  // Runs deploy/pg-local VERB for this cluster; returns its last output line.
+  int run(const std::string& verb) const;
+  const std::string& dsn() const { return dsn_; }
+
+ private:
+  std::string dir_;
+  std::string dsn_;
+};
+
 // A unique lowercase suffix for names that must not collide across tests and runs.
 std::string unique_suffix();
 

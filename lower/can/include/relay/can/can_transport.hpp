@@ -15,7 +15,11 @@ namespace relay::can {
 class CanTransport {
  public:
   using FrameHandler = std::function<void(const CanFrame&)>;
-  // A transport error that ends reception (device unplugged, adapter error reply, ...).
+  // Every transport error, with the offending frame or line in `what`. Two kinds:
+  //  - per-frame problems (adapter BEL reply, reply timeout, malformed line, bus error frame,
+  //    tx queue full): reported, the transport stays open and reception continues;
+  //  - device problems (port or socket read/write failure, e.g. adapter unplugged): the
+  //    transport has closed itself before the handler runs; ec carries the OS error.
   using ErrorHandler = std::function<void(const std::error_code&, std::string_view what)>;
 
   virtual ~CanTransport() = default;

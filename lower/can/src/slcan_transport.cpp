@@ -1,0 +1,289 @@
+#include "relay/can/slcan_transport.hpp"
+
+#include <poll.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <boost/asio/buffer.hpp>
+#include <boost/asio/write.hpp>
+#include <cerrno>
+#include <stdexcept>
+
+namespace relay::can {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// "t60182B..." without the terminator, for messages.
+std::string printable(std::string_view line) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  return std::string(line);
+}
+
+std::string errno_text(int error) {
+  return std::error_code(error, std::system_category()).message();
+}
+
+std::error_code to_std(const boost::system::error_code& ec) {
+  if (ec == boost::asio::error::eof) return std::make_error_code(std::errc::io_error);
+  return std::error_code(ec.value(), std::system_category());
+}
+
+int remaining_ms(Clock::time_point deadline) {
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+  return left.count() > 0 ? static_cast<int>(left.count()) : 0;
+}
+
+}  // namespace
+
+SlcanTransport::SlcanTransport(boost::asio::io_context& io, std::string device,
+                               SlcanOptions options)
+    : device_(std::move(device)), options_(options), port_(io), reply_timer_(io) {
+  if (!slcan::bitrate_index(options_.bitrate_bps)) {
+    throw std::invalid_argument(name() + ": bitrate " + std::to_string(options_.bitrate_bps) +
+                                " is not one of 10k,20k,50k,100k,125k,250k,500k,800k,1M");
+  }
+}
+
+SlcanTransport::~SlcanTransport() {
+  close();
+}
+
+std::string SlcanTransport::name() const {
+  return "slcan:" + device_ + "@" + std::to_string(options_.bitrate_bps);
+}
+
+void SlcanTransport::open(FrameHandler on_frame, ErrorHandler on_error) {
+  if (port_.is_open()) throw std::logic_error(name() + ": already open");
+  boost::system::error_code ec;
+  port_.open(device_, ec);
+  if (ec) throw std::runtime_error(name() + ": cannot open " + device_ + ": " + ec.message());
+  // The line settings matter only for real UARTs; USB CDC adapters ignore them.
+  using boost::asio::serial_port_base;
+  const auto set = [this](const auto& option, const char* what) {
+    boost::system::error_code option_ec;
+    port_.set_option(option, option_ec);
+    if (option_ec) spdlog::warn("{}: cannot set {}: {}", name(), what, option_ec.message());
+  };
+  set(serial_port_base::baud_rate(115200), "baud rate");
+  set(serial_port_base::character_size(8), "character size");
+  set(serial_port_base::parity(serial_port_base::parity::none), "parity");
+  set(serial_port_base::stop_bits(serial_port_base::stop_bits::one), "stop bits");
+  set(serial_port_base::flow_control(serial_port_base::flow_control::none), "flow control");
+
+  try {
+    // A channel left open by a previous run would reject S<n>; C fails harmlessly when closed.
+    command_blocking(slcan::kCloseCommand, false);
+    command_blocking(slcan::bitrate_command(options_.bitrate_bps), true);
+    if (options_.disable_timestamps) command_blocking(slcan::timestamps_command(false), false);
+    command_blocking(slcan::kOpenCommand, true);
+  } catch (...) {
+    port_.close(ec);
+    splitter_.reset();
+    throw;
+  }
+
+  on_frame_ = std::move(on_frame);
+  on_error_ = std::move(on_error);
+  spdlog::info("{}: open", name());
+  start_read();
+  pump();
+}
+
+// Runs before the port is handed to asio's reactor, so plain poll/read/write are safe here.
+void SlcanTransport::command_blocking(std::string_view command, bool error_is_fatal) {
+  const int fd = port_.native_handle();
+  const auto deadline = Clock::now() + options_.reply_timeout;
+  const std::string shown = printable(command);
+
+  std::size_t written = 0;
+  while (written < command.size()) {
+    ::pollfd pfd{fd, POLLOUT, 0};
+    if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0) {
+      throw std::runtime_error(name() + ": cannot write '" + shown + "' within " +
+                               std::to_string(options_.reply_timeout.count()) + " ms");
+    }
+    const ssize_t n = ::write(fd, command.data() + written, command.size() - written);
+    if (n < 0 && errno != EAGAIN && errno != EINTR) {
+      throw std::runtime_error(name() + ": writing '" + shown + "' failed: " + errno_text(errno));
+    }
+    if (n > 0) written += static_cast<std::size_t>(n);
+  }
+  if (!options_.adapter_replies) return;
+
+  for (;;) {
+    ::pollfd pfd{fd, POLLIN, 0};
+    const int ready = ::poll(&pfd, 1, remaining_ms(deadline));
+    if (ready == 0) {
+      throw std::runtime_error(name() + ": adapter did not answer '" + shown + "' within " +
+                               std::to_string(options_.reply_timeout.count()) +
+                               " ms (is this an SLCAN adapter, and is it powered?)");
+    }
+    char c = 0;
+    // One byte at a time: nothing after the reply may be consumed before asio takes over.
+    const ssize_t n = ready > 0 ? ::read(fd, &c, 1) : -1;
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+      throw std::runtime_error(name() + ": reading the reply to '" + shown +
+                               "' failed: " + (n == 0 ? "end of file" : errno_text(errno)));
+    }
+    if (n < 0) continue;
+    for (const auto& line : splitter_.feed(std::string_view(&c, 1))) {
+      const auto reply = slcan::parse_adapter_reply(line);
+      if (!reply) {
+        spdlog::warn("{}: ignoring malformed line while sending '{}': {}", name(), shown,
+                     slcan::describe(reply, line.text));
+        continue;
+      }
+      using Kind = slcan::AdapterReply::Kind;
+      if (reply.value.kind == Kind::kFrame) {
+        spdlog::debug("{}: discarding {} received before the channel was opened", name(),
+                      to_string(reply.value.frame.frame));
+        continue;
+      }
+      if (reply.value.kind == Kind::kError) {
+        if (error_is_fatal) {
+          throw std::runtime_error(name() + ": adapter rejected '" + shown + "' (BEL reply)");
+        }
+        spdlog::debug("{}: adapter rejected '{}' (BEL), ignored", name(), shown);
+      }
+      return;
+    }
+  }
+}
+
+void SlcanTransport::send(const CanFrame& frame) {
+  if (!port_.is_open()) throw std::logic_error(name() + ": send on a closed transport");
+  queue_.push_back(slcan::encode_frame(frame));
+  pump();
+}
+
+void SlcanTransport::close() {
+  if (!port_.is_open()) return;
+  // Best effort: leave the adapter off the bus so it does not keep acknowledging frames. If a line
+  // was cut short mid-write, '\r' first ends it as garbage rather than letting "C" complete it.
+  const std::string_view bye = writing_ ? std::string_view("\rC\r") : slcan::kCloseCommand;
+  [[maybe_unused]] const ssize_t ignored_result =
+      ::write(port_.native_handle(), bye.data(), bye.size());
+  boost::system::error_code ignored;
+  reply_timer_.cancel();
+  port_.close(ignored);
+  queue_.clear();
+  writing_ = false;
+  awaiting_reply_ = false;
+  splitter_.reset();
+  spdlog::info("{}: closed", name());
+}
+
+void SlcanTransport::pump() {
+  // One line at a time: a second async_write must not start while in_flight_ is being written.
+  if (writing_ || awaiting_reply_ || queue_.empty() || !port_.is_open()) return;
+  in_flight_ = std::move(queue_.front());
+  queue_.pop_front();
+  writing_ = true;
+
+  if (options_.adapter_replies) {
+    awaiting_reply_ = true;
+    const std::uint64_t sequence = ++in_flight_sequence_;
+    // The timer covers write and reply: a reply can be read before the write handler runs.
+    reply_timer_.expires_after(options_.reply_timeout);
+    reply_timer_.async_wait([this, alive = std::weak_ptr<int>(lifetime_),
+                             sequence](const boost::system::error_code& ec) {
+      if (alive.expired() || ec || !awaiting_reply_ || sequence != in_flight_sequence_) return;
+      awaiting_reply_ = false;
+      report(std::make_error_code(std::errc::timed_out),
+             name() + ": no reply to '" + printable(in_flight_) + "' within " +
+                 std::to_string(options_.reply_timeout.count()) + " ms");
+      pump();
+    });
+  }
+
+  boost::asio::async_write(port_, boost::asio::buffer(in_flight_),
+                           [this, alive = std::weak_ptr<int>(lifetime_)](
+                               const boost::system::error_code& ec, std::size_t) {
+                             if (alive.expired() || ec == boost::asio::error::operation_aborted)
+                               return;
+                             writing_ = false;
+                             if (ec) {
+                               fail(to_std(ec),
+                                    name() + ": serial port write failed: " + ec.message());
+                               return;
+                             }
+                             pump();
+                           });
+}
+
+void SlcanTransport::start_read() {
+  port_.async_read_some(
+      boost::asio::buffer(read_buffer_),
+      [this, alive = std::weak_ptr<int>(lifetime_)](const boost::system::error_code& ec,
+                                                    std::size_t bytes) {
+        if (alive.expired() || ec == boost::asio::error::operation_aborted) return;
+        if (ec) {
+          fail(to_std(ec),
+               name() + ": serial port read failed: " + ec.message() + " (adapter unplugged?)");
+          return;
+        }
+        for (const auto& line : splitter_.feed(std::string_view(read_buffer_.data(), bytes))) {
+          handle_line(line);
+          if (!port_.is_open()) return;  // a handler closed the transport
+        }
+        start_read();
+      });
+}
+
+void SlcanTransport::handle_line(const slcan::Line& line) {
+  const auto reply = slcan::parse_adapter_reply(line);
+  if (!reply) {
+    report(std::make_error_code(std::errc::bad_message),
+           name() + ": malformed line from adapter: " + slcan::describe(reply, line.text));
+    return;
+  }
+  using Kind = slcan::AdapterReply::Kind;
+  switch (reply.value.kind) {
+    case Kind::kFrame:
+      if (on_frame_) on_frame_(reply.value.frame.frame);
+      return;
+    case Kind::kError:
+      if (!awaiting_reply_) {
+        // Without replies expected, a BEL cannot be matched to the line it rejects.
+        report(std::make_error_code(std::errc::protocol_error),
+               name() + ": unsolicited error (BEL) from adapter" +
+                   (in_flight_.empty() ? std::string()
+                                       : " (last line sent: '" + printable(in_flight_) + "')"));
+        return;
+      }
+      complete_in_flight(true);
+      return;
+    default:
+      if (!awaiting_reply_) {
+        spdlog::debug("{}: unsolicited reply '{}' from adapter", name(), line.text);
+        return;
+      }
+      complete_in_flight(false);
+      return;
+  }
+}
+
+void SlcanTransport::complete_in_flight(bool rejected) {
+  awaiting_reply_ = false;
+  reply_timer_.cancel();
+  if (rejected) {
+    report(std::make_error_code(std::errc::protocol_error),
+           name() + ": adapter rejected '" + printable(in_flight_) +
+               "' (BEL reply: bus off, tx buffer full, or channel closed)");
+  }
+  pump();
+}
+
+void SlcanTransport::report(const std::error_code& ec, const std::string& what) {
+  spdlog::warn("{}", what);
+  if (on_error_) on_error_(ec, what);
+}
+
+void SlcanTransport::fail(const std::error_code& ec, const std::string& what) {
+  spdlog::error("{}", what);
+  close();
+  if (on_error_) on_error_(ec, what);
+}
+
+}  // namespace relay::can

@@ -1,0 +1,181 @@
+#include "relay/canopen/drive_bus.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+#include "relay/canopen/cob_id.hpp"
+
+namespace relay::canopen {
+
+DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, DriveBusConfig config)
+    : io_(io), transport_(transport), config_(std::move(config)), alive_(std::make_shared<int>(0)) {
+  if (config_.node_ids.empty()) throw std::invalid_argument("DriveBus: no node ids configured");
+  std::set<std::uint8_t> seen;
+  for (std::uint8_t node : config_.node_ids) {
+    if (!is_valid_node_id(node)) {
+      throw std::invalid_argument("DriveBus: node id " + std::to_string(node) +
+                                  " is outside 1..127");
+    }
+    if (!seen.insert(node).second) {
+      throw std::invalid_argument("DriveBus: node id " + std::to_string(node) + " appears twice");
+    }
+  }
+  for (std::uint8_t node : config_.inverted_nodes) {
+    if (!seen.contains(node)) {
+      throw std::invalid_argument("DriveBus: inverted node " + std::to_string(node) +
+                                  " is not one of the node ids");
+    }
+  }
+  for (std::uint8_t node : config_.node_ids) {
+    DriveConfig drive_config = config_.drive;
+    drive_config.invert_direction =
+        std::find(config_.inverted_nodes.begin(), config_.inverted_nodes.end(), node) !=
+        config_.inverted_nodes.end();
+    auto drive = std::make_unique<Cia402Drive>(io_, transport_, node, drive_config);
+    drive->set_fault_handler([this](const DriveFault& fault) { on_drive_fault(fault); });
+    drive->set_feedback_handler([this, node](const DriveFeedback& feedback) {
+      if (on_feedback_) on_feedback_(node, feedback);
+    });
+    drives_.push_back(std::move(drive));
+  }
+}
+
+DriveBus::~DriveBus() {
+  alive_.reset();
+  if (open_) transport_.close();
+}
+
+void DriveBus::open() {
+  transport_.open(
+      [this, alive = std::weak_ptr<int>(alive_)](const can::CanFrame& frame) {
+        if (!alive.expired()) handle_frame(frame);
+      },
+      [this, alive = std::weak_ptr<int>(alive_)](const std::error_code& error,
+                                                 std::string_view what) {
+        if (!alive.expired()) handle_transport_error(error, what);
+      });
+  open_ = true;
+}
+
+void DriveBus::close() {
+  if (!open_) return;
+  transport_.close();
+  open_ = false;
+}
+
+void DriveBus::handle_frame(const can::CanFrame& frame) {
+  for (const auto& drive : drives_) {
+    if (drive->handle_frame(frame)) return;
+  }
+}
+
+namespace {
+
+// relay::can transports report two kinds of error through one handler: per-frame problems
+// (adapter BEL, reply timeout, malformed line, tx queue full) after which the transport stays
+// open, and device failures after which it has closed itself. The per-frame codes are the
+// std::errc values the transports use for them; everything else counts as a device failure.
+bool is_per_frame_error(const std::error_code& error) {
+  return error == std::errc::timed_out || error == std::errc::bad_message ||
+         error == std::errc::protocol_error || error == std::errc::no_buffer_space;
+}
+
+}  // namespace
+
+void DriveBus::handle_transport_error(const std::error_code& error, std::string_view what) {
+  if (is_per_frame_error(error)) {
+    // A lost frame is covered by the protocol: SDOs are retried, targets are resent by the
+    // caller's next cycle, a drive that really went away trips its heartbeat timeout.
+    ++transport_warnings_;
+    spdlog::warn("drive bus: {}: {} ({})", transport_.name(), what, error.message());
+    return;
+  }
+  DriveFault fault;
+  fault.kind = DriveFault::Kind::kTransport;
+  fault.node_id = 0;
+  fault.description = transport_.name() + ": " + std::string(what) +
+                      (error ? " (" + error.message() + ")" : std::string());
+  fault.at = std::chrono::steady_clock::now();
+  on_drive_fault(fault);
+}
+
+void DriveBus::on_drive_fault(const DriveFault& fault) {
+  faults_.push_back(fault);
+  spdlog::error("drive bus: {} -> stopping all drives", fault.description);
+  // Stop the healthy drives too: one motor missing turns a Mecanum translation into a spin.
+  stop();
+  if (on_fault_) on_fault_(fault);
+}
+
+void DriveBus::run_on_all(bool reset, Completion done) {
+  struct Pending {
+    std::size_t remaining;
+    std::vector<DriveFault> failures;
+    Completion done;
+  };
+  auto pending = std::make_shared<Pending>(Pending{drives_.size(), {}, std::move(done)});
+  auto finish_one = [this, pending,
+                     alive = std::weak_ptr<int>(alive_)](const std::optional<DriveFault>& failure) {
+    if (failure) pending->failures.push_back(*failure);
+    if (--pending->remaining != 0) return;
+    if (!alive.expired() && pending->failures.empty()) {
+      faults_.clear();
+    }
+    if (pending->done) pending->done(pending->failures);
+  };
+  for (const auto& drive : drives_) {
+    if (reset) {
+      drive->fault_reset(finish_one);
+    } else {
+      drive->bring_up(finish_one);
+    }
+  }
+}
+
+void DriveBus::bring_up(Completion done) {
+  run_on_all(/*reset=*/false, std::move(done));
+}
+
+void DriveBus::fault_reset(Completion done) {
+  run_on_all(/*reset=*/true, std::move(done));
+}
+
+bool DriveBus::all_enabled() const {
+  return std::all_of(drives_.begin(), drives_.end(),
+                     [](const auto& drive) { return drive->phase() == DrivePhase::kEnabled; });
+}
+
+bool DriveBus::set_target_rpm(const std::vector<double>& motor_rpm) {
+  if (motor_rpm.size() != drives_.size() || fault_latched() || !all_enabled()) return false;
+  if (!std::all_of(motor_rpm.begin(), motor_rpm.end(), [](double v) { return std::isfinite(v); })) {
+    return false;
+  }
+  for (std::size_t i = 0; i < drives_.size(); ++i) drives_[i]->set_target_rpm(motor_rpm[i]);
+  return true;
+}
+
+bool DriveBus::set_target_rpm(const std::array<double, 4>& motor_rpm) {
+  return set_target_rpm(std::vector<double>(motor_rpm.begin(), motor_rpm.end()));
+}
+
+void DriveBus::stop() {
+  for (const auto& drive : drives_) drive->stop();
+}
+
+void DriveBus::quick_stop() {
+  for (const auto& drive : drives_) drive->quick_stop();
+}
+
+std::vector<DriveStatus> DriveBus::status() const {
+  std::vector<DriveStatus> result;
+  result.reserve(drives_.size());
+  for (const auto& drive : drives_) result.push_back(drive->status());
+  return result;
+}
+
+}  // namespace relay::canopen

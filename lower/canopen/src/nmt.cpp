@@ -1,0 +1,109 @@
+#include "relay/canopen/nmt.hpp"
+
+#include <stdexcept>
+#include <string>
+
+#include "relay/canopen/cob_id.hpp"
+
+namespace relay::canopen {
+namespace {
+
+void require_node(std::uint8_t node_id, bool allow_broadcast, const char* what) {
+  if (node_id == 0 && allow_broadcast) return;
+  if (!is_valid_node_id(node_id)) {
+    throw std::invalid_argument(std::string(what) + ": node id " + std::to_string(node_id) +
+                                " is outside 1..127");
+  }
+}
+
+}  // namespace
+
+std::string_view to_string(NmtCommand command) {
+  switch (command) {
+    case NmtCommand::kStart:
+      return "start";
+    case NmtCommand::kStop:
+      return "stop";
+    case NmtCommand::kEnterPreOperational:
+      return "enter pre-operational";
+    case NmtCommand::kResetNode:
+      return "reset node";
+    case NmtCommand::kResetCommunication:
+      return "reset communication";
+  }
+  return "unknown NMT command";
+}
+
+std::string_view to_string(NmtState state) {
+  switch (state) {
+    case NmtState::kBootUp:
+      return "boot-up";
+    case NmtState::kStopped:
+      return "stopped";
+    case NmtState::kOperational:
+      return "operational";
+    case NmtState::kPreOperational:
+      return "pre-operational";
+  }
+  return "unknown NMT state";
+}
+
+can::CanFrame make_nmt(NmtCommand command, std::uint8_t node_id) {
+  require_node(node_id, /*allow_broadcast=*/true, "make_nmt");
+  can::CanFrame frame;
+  frame.id = cob::kNmt;
+  frame.dlc = 2;
+  frame.data[0] = static_cast<std::uint8_t>(command);
+  frame.data[1] = node_id;
+  return frame;
+}
+
+std::optional<NmtMessage> parse_nmt(const can::CanFrame& frame) {
+  if (frame.extended || frame.remote || frame.id != cob::kNmt || frame.dlc != 2) {
+    return std::nullopt;
+  }
+  const std::uint8_t cs = frame.data[0];
+  switch (static_cast<NmtCommand>(cs)) {
+    case NmtCommand::kStart:
+    case NmtCommand::kStop:
+    case NmtCommand::kEnterPreOperational:
+    case NmtCommand::kResetNode:
+    case NmtCommand::kResetCommunication:
+      if (frame.data[1] > kMaxNodeId) return std::nullopt;
+      return NmtMessage{static_cast<NmtCommand>(cs), frame.data[1]};
+  }
+  return std::nullopt;
+}
+
+can::CanFrame make_sync() {
+  can::CanFrame frame;
+  frame.id = cob::kSync;
+  frame.dlc = 0;
+  return frame;
+}
+
+can::CanFrame make_heartbeat(std::uint8_t node_id, NmtState state) {
+  require_node(node_id, /*allow_broadcast=*/false, "make_heartbeat");
+  can::CanFrame frame;
+  frame.id = cob::kHeartbeat + node_id;
+  frame.dlc = 1;
+  frame.data[0] = static_cast<std::uint8_t>(state);
+  return frame;
+}
+
+std::optional<Heartbeat> parse_heartbeat(const can::CanFrame& frame) {
+  if (frame.extended || frame.remote || frame.dlc != 1) return std::nullopt;
+  const std::optional<std::uint8_t> node = node_of(frame.id, cob::kHeartbeat);
+  if (!node) return std::nullopt;
+  const std::uint8_t raw = frame.data[0] & 0x7F;
+  switch (static_cast<NmtState>(raw)) {
+    case NmtState::kBootUp:
+    case NmtState::kStopped:
+    case NmtState::kOperational:
+    case NmtState::kPreOperational:
+      return Heartbeat{*node, static_cast<NmtState>(raw)};
+  }
+  return std::nullopt;
+}
+
+}  // namespace relay::canopen

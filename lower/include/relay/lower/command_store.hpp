@@ -1,0 +1,60 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "relay/db/connection.hpp"
+#include "relay/shared/command.hpp"
+
+namespace relay::lower {
+
+struct AckRow {
+  std::int64_t seq = 0;
+  AckStatus status = AckStatus::kRejected;
+  std::string reason;
+  TimePoint received_at{};
+  std::optional<TimePoint> executed_at;
+};
+
+struct FeedbackRow {
+  TimePoint time{};
+  int wheel = 1;  // 1..4, motor order of the Mecanum table
+  double velocity_rpm = 0.0;
+  std::optional<double> target_rpm;
+  std::optional<int> statusword;
+  std::optional<int> fault_code;
+  std::string fault_text;
+};
+
+struct FetchedCommands {
+  std::vector<Command> rows;  // ascending seq
+  TimePoint db_now{};         // the database's clock when it answered
+};
+
+// The robot's side of the command tables, as the robot executor role sees them.
+class CommandStore {
+ public:
+  CommandStore(db::Connection& conn, std::int32_t robot_id);
+
+  // The highest seq this robot has acked: derived from command_acks, so it survives restarts
+  // without state of its own and old commands never replay.
+  std::int64_t last_handled_seq();
+  FetchedCommands fetch_after(std::int64_t seq, int limit = 64);
+  // Idempotent: an ack already stored (a retry after a lost reply) is not written twice.
+  void write_acks(const std::vector<AckRow>& acks);
+  void write_feedback(const std::vector<FeedbackRow>& rows);
+
+ private:
+  void prepare();
+
+  db::Connection& conn_;
+  std::int32_t robot_id_;
+};
+
+// timestamptz text for parameters; microsecond precision, UTC.
+std::string to_timestamptz(TimePoint t);
+
+}  // namespace relay::lower

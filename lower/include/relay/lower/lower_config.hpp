@@ -1,0 +1,34 @@
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "relay/lower/command_validator.hpp"
+#include "relay/mecanum/mecanum_params.hpp"
+
+namespace relay::lower {
+
+// Everything relay-lower can be told; every field is documented with its default in README.md.
+struct LowerConfig {
+  std::int32_t robot_id = 1;
+  std::optional<std::string> db;  // else $RELAY_DB, else the embedded cluster
+  std::chrono::milliseconds poll_period{100};
+  bool notify = true;  // LISTEN relay_commands; false reproduces the paper's pure polling
+  // The wheels stop when the database has not answered for this long.
+  std::chrono::milliseconds db_timeout{500};
+  std::chrono::milliseconds feedback_period{100};
+  std::string can = "slcan:/dev/ttyACM0@500000";
+  std::vector<std::uint8_t> node_ids{1, 2, 3, 4};
+  double profile_acceleration_rpm_per_s = 4000.0;
+  CommandLimits limits;
+  mecanum::MecanumParams platform;
+};
+
+// Reads a JSON config file (unknown keys and bad values are cli::UsageError naming the key).
+LowerConfig load_lower_config(const std::filesystem::path& file);
+
+}  // namespace relay::lower

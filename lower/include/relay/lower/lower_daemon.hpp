@@ -1,0 +1,100 @@
+#pragma once
+
+#include <array>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/posix/stream_descriptor.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "relay/db/connection.hpp"
+#include "relay/lower/command_selector.hpp"
+#include "relay/lower/command_store.hpp"
+#include "relay/lower/command_validator.hpp"
+#include "relay/lower/motion_output.hpp"
+
+namespace relay::lower {
+
+struct LowerDaemonOptions {
+  std::int32_t robot_id = 1;
+  std::string dsn;
+  std::chrono::milliseconds poll_period{100};
+  bool notify = true;
+  std::chrono::milliseconds db_timeout{500};
+  std::chrono::milliseconds feedback_period{100};
+};
+
+struct LowerCounters {
+  std::int64_t polls = 0;
+  std::int64_t notifications = 0;
+  std::int64_t executed = 0;
+  std::int64_t rejected = 0;
+  std::int64_t superseded = 0;
+  std::int64_t expired = 0;
+  std::int64_t watchdog_stops = 0;
+  std::int64_t db_errors = 0;
+};
+
+// The lower computer's loop on one io_context: poll the robot's commands every poll_period (and
+// at once when a NOTIFY arrives), validate, drive the newest valid one, ack every row, record
+// motor feedback, and stop the wheels when the running command's lease expires or the database
+// has not answered for db_timeout.
+class LowerDaemon {
+ public:
+  LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options, CommandValidator validator,
+              MotionOutput& output);
+  ~LowerDaemon();
+  LowerDaemon(const LowerDaemon&) = delete;
+  LowerDaemon& operator=(const LowerDaemon&) = delete;
+
+  void start();
+  void stop();
+
+  // Latest measured state of one wheel (1..4). The history keeps one sample per wheel per
+  // feedback_period (the drives report far more often), plus every fault as it happens.
+  void record_feedback(int wheel, double velocity_rpm, std::optional<double> target_rpm,
+                       std::optional<int> statusword, std::optional<int> fault_code,
+                       std::string fault_text);
+
+  const LowerCounters& counters() const { return counters_; }
+  std::int64_t last_handled_seq() const { return last_seq_; }
+  bool database_ok() const { return store_.has_value(); }
+
+ private:
+  void schedule_poll(std::chrono::milliseconds delay);
+  void poll();
+  bool ensure_connected();
+  void drop_connection(const std::string& why);
+  void arm_notify();
+  void drain_notifications();
+  void handle_plan(PollPlan plan, TimePoint received_at, TimePoint db_now);
+  void flush_acks();
+  void on_watchdog();
+  void flush_feedback();
+
+  boost::asio::io_context& io_;
+  LowerDaemonOptions options_;
+  CommandValidator validator_;
+  MotionOutput& output_;
+  boost::asio::steady_timer poll_timer_;
+  boost::asio::steady_timer watchdog_timer_;
+  boost::asio::steady_timer feedback_timer_;
+  std::optional<boost::asio::posix::stream_descriptor> notify_socket_;
+
+  std::optional<db::Connection> conn_;
+  std::optional<CommandStore> store_;
+  std::int64_t last_seq_ = -1;  // unknown until the first successful connection
+  std::vector<AckRow> pending_acks_;
+  std::vector<FeedbackRow> pending_feedback_;
+  std::array<std::optional<FeedbackRow>, 4> latest_feedback_;
+  std::optional<std::chrono::steady_clock::time_point> lease_deadline_;
+  std::chrono::steady_clock::time_point last_db_ok_;
+  bool stopped_for_db_ = false;
+  bool running_ = false;
+  LowerCounters counters_;
+};
+
+}  // namespace relay::lower

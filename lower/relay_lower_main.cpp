@@ -1,0 +1,149 @@
+// relay-lower: the robot's daemon. Polls its commands in PostgreSQL, validates and acks every
+// row, and drives the four Mecanum wheels through CiA 402 drives on SocketCAN or SLCAN.
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <iostream>
+
+#include "relay/can/transport_factory.hpp"
+#include "relay/canopen/drive_bus.hpp"
+#include "relay/cli/cli.hpp"
+#include "relay/db/dsn.hpp"
+#include "relay/lower/drive_bus_output.hpp"
+#include "relay/lower/lower_config.hpp"
+#include "relay/lower/lower_daemon.hpp"
+
+namespace {
+
+using namespace relay;
+
+int run(int argc, char** argv) {
+  namespace po = cli::po;
+  po::options_description options("relay-lower [options]");
+  options.add_options()("config", po::value<std::string>(), "JSON configuration file")(
+      "db", po::value<std::string>(),
+      "libpq DSN (overrides the config; default $RELAY_DB, then "
+      "the embedded cluster)")("robot-id", po::value<int>(), "robot id (overrides the config)")(
+      "can", po::value<std::string>(), "CAN bus: socketcan:IFACE or slcan:DEVICE[@BITRATE]")(
+      "poll-ms", po::value<int>(), "poll period in ms (overrides the config)")(
+      "no-notify", "poll only, as the paper does (no LISTEN)")(
+      "duration-s", po::value<double>(), "stop after this many seconds (demos, tests)");
+  cli::add_common_options(options);
+  const po::variables_map vm = cli::parse(options, {argv + 1, argv + argc});
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return cli::kExitOk;
+  }
+  cli::apply_log_level(vm);
+
+  lower::LowerConfig config = vm.count("config")
+                                  ? lower::load_lower_config(vm["config"].as<std::string>())
+                                  : lower::LowerConfig{};
+  if (vm.count("db")) config.db = vm["db"].as<std::string>();
+  if (vm.count("robot-id")) config.robot_id = vm["robot-id"].as<int>();
+  if (vm.count("can")) config.can = vm["can"].as<std::string>();
+  if (vm.count("poll-ms")) {
+    const int ms = vm["poll-ms"].as<int>();
+    if (ms < 1 || ms > 60000) throw cli::UsageError("--poll-ms must be between 1 and 60000");
+    config.poll_period = std::chrono::milliseconds(ms);
+  }
+  if (vm.count("no-notify")) config.notify = false;
+
+  boost::asio::io_context io;
+  std::unique_ptr<can::CanTransport> transport;
+  try {
+    transport = can::make_transport(config.can, io);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
+  }
+  canopen::DriveBusConfig bus_config;
+  bus_config.node_ids = config.node_ids;
+  bus_config.drive.profile_acceleration_rpm_per_s = config.profile_acceleration_rpm_per_s;
+  bus_config.drive.profile_deceleration_rpm_per_s = config.profile_acceleration_rpm_per_s;
+  canopen::DriveBus bus(io, *transport, bus_config);
+  lower::DriveBusOutput output(bus);
+
+  lower::LowerDaemonOptions daemon_options;
+  daemon_options.robot_id = config.robot_id;
+  daemon_options.dsn = db::resolve_dsn(config.db);
+  daemon_options.poll_period = config.poll_period;
+  daemon_options.notify = config.notify;
+  daemon_options.db_timeout = config.db_timeout;
+  daemon_options.feedback_period = config.feedback_period;
+  lower::LowerDaemon daemon(io, daemon_options,
+                            lower::CommandValidator(config.robot_id, config.limits,
+                                                    mecanum::MecanumKinematics(config.platform)),
+                            output);
+
+  auto wheel_of = [&](std::uint8_t node) {
+    for (std::size_t i = 0; i < config.node_ids.size(); ++i) {
+      if (config.node_ids[i] == node) return static_cast<int>(i) + 1;
+    }
+    return 0;
+  };
+  bus.set_feedback_handler([&](std::uint8_t node, const canopen::DriveFeedback& fb) {
+    const int wheel = wheel_of(node);
+    const auto status = bus.status();
+    const double target = wheel > 0 ? status[wheel - 1].target_rpm : 0.0;
+    daemon.record_feedback(wheel, fb.actual_rpm, target, fb.statusword, std::nullopt, "");
+  });
+  bus.set_fault_handler([&](const canopen::DriveFault& fault) {
+    spdlog::error("drive {}: {} ({}): all wheels stopped", fault.node_id, to_string(fault.kind),
+                  fault.description);
+    daemon.record_feedback(std::max(1, wheel_of(fault.node_id)), 0.0, std::nullopt, std::nullopt,
+                           fault.error_code != 0 ? fault.error_code : 0xFFFF,
+                           std::string(to_string(fault.kind)) + ": " + fault.description);
+  });
+
+  bus.open();  // throws with the transport's reason (e.g. a kernel without SocketCAN)
+  spdlog::info("robot {} on {}: bringing up drives {}", config.robot_id, transport->name(),
+               fmt::join(config.node_ids, ","));
+  bus.bring_up([&](const std::vector<canopen::DriveFault>& failures) {
+    if (failures.empty()) {
+      spdlog::info("drives enabled");
+    } else {
+      for (const auto& f : failures) {
+        spdlog::error("drive {} bring-up failed: {}", f.node_id, f.description);
+      }
+    }
+  });
+  daemon.start();
+
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  boost::asio::steady_timer duration(io);
+  auto shutdown = [&] {
+    daemon.stop();
+    bus.stop();
+    // Let the zero-velocity frames leave before the port closes.
+    boost::asio::post(io, [&] {
+      bus.close();
+      io.stop();
+    });
+  };
+  signals.async_wait([&](const boost::system::error_code& ec, int) {
+    if (!ec) shutdown();
+  });
+  if (vm.count("duration-s")) {
+    duration.expires_after(std::chrono::milliseconds(
+        static_cast<long>(std::max(0.0, vm["duration-s"].as<double>()) * 1000)));
+    duration.async_wait([&](const boost::system::error_code& ec) {
+      if (!ec) shutdown();
+    });
+  }
+  io.run();
+  const lower::LowerCounters& c = daemon.counters();
+  std::cout << "relay-lower: polls " << c.polls << ", notifications " << c.notifications
+            << ", executed " << c.executed << ", rejected " << c.rejected << ", superseded "
+            << c.superseded << ", expired " << c.expired << ", watchdog stops " << c.watchdog_stops
+            << "\n";
+  return cli::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return relay::cli::run_main("relay-lower", [&] { return run(argc, argv); });
+}

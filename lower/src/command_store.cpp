@@ -1,0 +1,142 @@
+#include "relay/lower/command_store.hpp"
+
+#include <cstdio>
+#include <ctime>
+
+#include "relay/db/copy_writer.hpp"
+#include "relay/db/transaction.hpp"
+
+namespace relay::lower {
+
+namespace {
+
+TimePoint from_epoch_us(std::int64_t us) {
+  return TimePoint(std::chrono::microseconds(us));
+}
+
+std::optional<double> optional_double(const db::Result& r, int row, int col) {
+  if (r.is_null(row, col)) return std::nullopt;
+  return r.float64(row, col);
+}
+
+}  // namespace
+
+std::string to_timestamptz(TimePoint t) {
+  const std::int64_t us = t.time_since_epoch().count();
+  std::int64_t seconds = us / 1000000;
+  std::int64_t frac = us % 1000000;
+  if (frac < 0) {
+    frac += 1000000;
+    --seconds;
+  }
+  const std::time_t tt = static_cast<std::time_t>(seconds);
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02d %02d:%02d:%02d.%06lld+00", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                static_cast<long long>(frac));
+  return buf;
+}
+
+CommandStore::CommandStore(db::Connection& conn, std::int32_t robot_id)
+    : conn_(conn), robot_id_(robot_id) {
+  prepare();
+}
+
+void CommandStore::prepare() {
+  conn_.prepare("lower_last_seq",
+                "SELECT coalesce(max(seq), 0) FROM command_acks WHERE robot_id = $1");
+  // Times travel as integer microseconds since the epoch: exact and cheap to parse.
+  conn_.prepare("lower_fetch",
+                "SELECT seq, (extract(epoch FROM issued_at) * 1000000)::bigint, "
+                "(extract(epoch FROM expires_at) * 1000000)::bigint, kind, coalesce(mode, ''), "
+                "speed_mps, vx_mps, vy_mps, wz_radps, coalesce(rule, ''), "
+                "(extract(epoch FROM clock_timestamp()) * 1000000)::bigint "
+                "FROM commands WHERE robot_id = $1 AND seq > $2 ORDER BY seq LIMIT $3");
+  conn_.prepare("lower_ack",
+                "INSERT INTO command_acks (robot_id, seq, status, reason, received_at, "
+                "executed_at) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT DO NOTHING");
+}
+
+std::int64_t CommandStore::last_handled_seq() {
+  return conn_.exec_prepared("lower_last_seq", db::Params().add(robot_id_)).int64(0, 0);
+}
+
+FetchedCommands CommandStore::fetch_after(std::int64_t seq, int limit) {
+  db::Params p;
+  p.add(robot_id_).add(seq).add(limit);
+  db::Result r = conn_.exec_prepared("lower_fetch", p);
+  FetchedCommands out;
+  if (r.rows() == 0) {
+    out.db_now = from_epoch_us(
+        conn_.exec("SELECT (extract(epoch FROM clock_timestamp()) * 1000000)::bigint").int64(0, 0));
+    return out;
+  }
+  for (int i = 0; i < r.rows(); ++i) {
+    Command c;
+    c.robot_id = robot_id_;
+    c.seq = r.int64(i, 0);
+    c.issued_at = from_epoch_us(r.int64(i, 1));
+    c.expires_at = from_epoch_us(r.int64(i, 2));
+    c.kind = std::string(r.text(i, 3));
+    c.mode_text = std::string(r.text(i, 4));
+    c.speed_mps = optional_double(r, i, 5);
+    // A missing twist component is not zero: NaN makes the validator reject the row.
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    c.twist = {optional_double(r, i, 6).value_or(nan), optional_double(r, i, 7).value_or(nan),
+               optional_double(r, i, 8).value_or(nan)};
+    c.rule = std::string(r.text(i, 9));
+    out.rows.push_back(std::move(c));
+  }
+  out.db_now = from_epoch_us(r.int64(r.rows() - 1, 10));
+  return out;
+}
+
+void CommandStore::write_acks(const std::vector<AckRow>& acks) {
+  if (acks.empty()) return;
+  db::Transaction tx(conn_);
+  for (const AckRow& a : acks) {
+    db::Params p;
+    p.add(robot_id_).add(a.seq).add(to_string(a.status)).add(a.reason);
+    p.add(to_timestamptz(a.received_at));
+    if (a.executed_at) {
+      p.add(to_timestamptz(*a.executed_at));
+    } else {
+      p.add_null();
+    }
+    conn_.exec_prepared("lower_ack", p);
+  }
+  tx.commit();
+}
+
+void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
+  if (rows.empty()) return;
+  db::CopyWriter copy(conn_,
+                      "COPY motor_feedback (robot_id, \"time\", wheel, velocity_rpm, target_rpm, "
+                      "statusword, fault_code, fault_text) FROM STDIN",
+                      8);
+  for (const FeedbackRow& f : rows) {
+    copy.field(robot_id_).field(to_timestamptz(f.time)).field(f.wheel).field(f.velocity_rpm);
+    if (f.target_rpm)
+      copy.field(*f.target_rpm);
+    else
+      copy.null();
+    if (f.statusword)
+      copy.field(*f.statusword);
+    else
+      copy.null();
+    if (f.fault_code)
+      copy.field(*f.fault_code);
+    else
+      copy.null();
+    if (f.fault_text.empty())
+      copy.null();
+    else
+      copy.field(f.fault_text);
+    copy.end_row();
+  }
+  copy.finish();
+}
+
+}  // namespace relay::lower

@@ -1,0 +1,109 @@
+// relay-sim-laser: a simulated Hokuyo UST-10LX answering SCIP 2.0 on TCP, scanning a JSON world.
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "relay/sim_laser/laser_simulator.hpp"
+#include "relay/sim_world/world.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+
+constexpr const char* kName = "relay-sim-laser";
+
+int usage_error(const std::string& message) {
+  std::cerr << kName << ": error: " << message << "\n";
+  return 2;
+}
+
+void tick(boost::asio::steady_timer& timer, relay::sim_world::World& world,
+          std::chrono::steady_clock::time_point last) {
+  timer.expires_after(std::chrono::milliseconds(25));
+  timer.async_wait([&timer, &world, last](const boost::system::error_code& ec) {
+    if (ec) return;
+    const auto now = std::chrono::steady_clock::now();
+    world.advance_time(std::chrono::duration<double>(now - last).count());
+    tick(timer, world, now);
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  po::options_description options("Options");
+  options.add_options()("help", "show this help and exit")(
+      "address", po::value<std::string>()->default_value("127.0.0.1"), "listen address")(
+      "port", po::value<int>()->default_value(10940), "TCP port, 0 picks a free one")(
+      "scenario", po::value<std::string>(), "world scenario JSON (default: an empty world)")(
+      "drop-after-scans", po::value<int>(), "fault injection: close each connection after N scans")(
+      "mute", "fault injection: accept connections but never answer")(
+      "log-level", po::value<std::string>()->default_value("info"), "trace|debug|info|warn|error");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, options), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    return usage_error(e.what());
+  }
+  if (vm.count("help")) {
+    std::cout << "Usage: " << kName << " [options]\n"
+              << "Simulated Hokuyo UST-10LX (SCIP 2.0 over TCP) scanning a 2D world.\n\n"
+              << options;
+    return 0;
+  }
+  const std::string level = vm["log-level"].as<std::string>();
+  if (level != "trace" && level != "debug" && level != "info" && level != "warn" &&
+      level != "error") {
+    return usage_error("--log-level must be trace, debug, info, warn or error, got '" + level +
+                       "'");
+  }
+  spdlog::set_level(spdlog::level::from_str(level));
+  const int port = vm["port"].as<int>();
+  if (port < 0 || port > 65535) return usage_error("--port must be in 0..65535");
+  relay::sim_laser::LaserSimulatorOptions sim_options;
+  sim_options.address = vm["address"].as<std::string>();
+  sim_options.mute = vm.count("mute") > 0;
+  if (vm.count("drop-after-scans")) {
+    const int n = vm["drop-after-scans"].as<int>();
+    if (n <= 0) return usage_error("--drop-after-scans must be a positive number of scans");
+    sim_options.drop_after_scans = static_cast<std::uint32_t>(n);
+  }
+
+  if (vm.count("corrupt-every")) {
+    const int n = vm["corrupt-every"].as<int>();
+    if (n <= 0) return usage_error("--corrupt-every must be a positive number of scans");
+    sim_options.corrupt_every_scans = static_cast<std::uint32_t>(n);
+  }
+
+  try {
+    relay::sim_world::World world =
+        vm.count("scenario") ? relay::sim_world::World::load(vm["scenario"].as<std::string>())
+                             : relay::sim_world::World(relay::sim_world::Scenario{});
+    boost::asio::io_context io;
+    relay::sim_laser::LaserSimulator simulator(io, world, static_cast<std::uint16_t>(port),
+                                               sim_options);
+    std::cout << "listening on " << sim_options.address << ":" << simulator.port() << std::endl;
+    boost::asio::steady_timer clock(io);
+    tick(clock, world, std::chrono::steady_clock::now());
+    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code&, int) {
+      simulator.stop();
+      clock.cancel();
+      io.stop();
+    });
+    io.run();
+  } catch (const std::exception& e) {
+    std::cerr << kName << ": error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

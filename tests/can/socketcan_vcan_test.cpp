@@ -1,0 +1,126 @@
+// SocketCanTransport against a real kernel CAN stack. This machine's kernel has none, so these
+// tests skip here and run inside the vm_socketcan guest (tests/vm), where vcan0 exists and
+// RELAY_REQUIRE_VCAN=1 turns a skip into a failure.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <net/if.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <boost/asio/io_context.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "relay/can/socketcan_transport.hpp"
+
+namespace relay::can {
+namespace {
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+
+constexpr const char* kInterface = "vcan0";
+
+bool vcan_available() {
+  const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) return false;
+  ::close(fd);
+  return ::if_nametoindex(kInterface) != 0;
+}
+
+class SocketCanVcanTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (vcan_available()) return;
+    if (std::getenv("RELAY_REQUIRE_VCAN") != nullptr) {
+      FAIL() << "RELAY_REQUIRE_VCAN is set but " << kInterface << " is not usable";
+    }
+    GTEST_SKIP() << "needs SocketCAN and " << kInterface << " (runs in the vm_socketcan guest)";
+  }
+
+  template <typename Condition>
+  bool run_until(Condition condition) {
+    const auto limit = std::chrono::steady_clock::now() + 10s;
+    while (!condition() && std::chrono::steady_clock::now() < limit) {
+      io_.restart();
+      io_.run_for(5ms);
+    }
+    return condition();
+  }
+
+  void open(SocketCanTransport& transport, std::vector<CanFrame>& received) {
+    transport.open(
+        [&received](const CanFrame& frame) { received.push_back(frame); },
+        [this](const std::error_code&, std::string_view what) { errors_.emplace_back(what); });
+  }
+
+  boost::asio::io_context io_;
+  std::vector<std::string> errors_;
+};
+
+CanFrame data_frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes,
+                    bool extended = false) {
+  CanFrame frame;
+  frame.id = id;
+  frame.extended = extended;
+  frame.dlc = static_cast<std::uint8_t>(bytes.size());
+  std::size_t i = 0;
+  for (const auto b : bytes) frame.data[i++] = b;
+  return frame;
+}
+
+TEST_F(SocketCanVcanTest, FramesCrossTheKernelUnchangedAndInOrder) {
+  SocketCanTransport sender(io_, kInterface);
+  SocketCanTransport receiver(io_, kInterface);
+  std::vector<CanFrame> at_sender;
+  std::vector<CanFrame> at_receiver;
+  open(sender, at_sender);
+  open(receiver, at_receiver);
+
+  CanFrame remote;
+  remote.id = 0x1ABCDEF;
+  remote.extended = true;
+  remote.remote = true;
+  remote.dlc = 3;
+  const std::vector<CanFrame> sent = {
+      data_frame(0x601, {0x40, 0x41, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}),
+      data_frame(0x000, {0x01, 0x00}),
+      data_frame(0x7FF, {}),
+      data_frame(0x1FFFFFFF, {0xDE, 0xAD}, true),
+      remote,
+  };
+  for (const auto& frame : sent) sender.send(frame);
+  ASSERT_TRUE(run_until([&] { return at_receiver.size() == sent.size(); }));
+  EXPECT_EQ(at_receiver, sent);
+  // CAN_RAW_RECV_OWN_MSGS is off: a transport never hears its own frames.
+  EXPECT_TRUE(at_sender.empty());
+  EXPECT_TRUE(errors_.empty());
+}
+
+TEST_F(SocketCanVcanTest, MissingInterfaceHasItsOwnMessage) {
+  SocketCanTransport transport(io_, "vcan9");
+  std::vector<CanFrame> received;
+  try {
+    open(transport, received);
+    FAIL() << "open succeeded";
+  } catch (const std::runtime_error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("socketcan:vcan9: no network interface named 'vcan9' "
+                                        "(SIOCGIFINDEX: No such device)"));
+  }
+}
+
+TEST_F(SocketCanVcanTest, CloseStopsTheTransport) {
+  SocketCanTransport transport(io_, kInterface);
+  std::vector<CanFrame> received;
+  open(transport, received);
+  EXPECT_THROW(open(transport, received), std::logic_error);
+  transport.close();
+  EXPECT_THROW(transport.send(data_frame(0x601, {0x01})), std::logic_error);
+}
+
+}  // namespace
+}  // namespace relay::can

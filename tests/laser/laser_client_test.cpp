@@ -1,0 +1,300 @@
+// The client against the simulator over TCP on 127.0.0.1, both on one io_context.
+#include <gtest/gtest.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <optional>
+#include <vector>
+
+#include "relay/laser/scip_client.hpp"
+#include "relay/sim_laser/laser_simulator.hpp"
+#include "relay/sim_world/world.hpp"
+
+namespace relay::laser {
+namespace {
+
+using relay::sim_laser::LaserSimulator;
+using relay::sim_laser::LaserSimulatorOptions;
+using relay::sim_world::Scenario;
+using relay::sim_world::Wall;
+using relay::sim_world::World;
+
+// A wall 1 m in front of the laser (laser at x = 0.3 m on the robot at the origin).
+Scenario wall_one_metre_ahead() {
+  Scenario scenario;
+  scenario.walls.push_back(Wall{{1.3, -5.0}, {1.3, 5.0}});
+  return scenario;
+}
+
+// Runs the io_context until `done` holds or a generous safety limit passes; the limit only keeps
+// a broken build from hanging, it is not what the tests measure.
+bool run_until(boost::asio::io_context& io, const std::function<bool()>& done) {
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > limit) return false;
+    if (io.stopped()) io.restart();
+    io.run_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+void drain(boost::asio::io_context& io) {
+  for (int i = 0; i < 20; ++i) {
+    if (io.stopped()) io.restart();
+    io.run_for(std::chrono::milliseconds(5));
+  }
+}
+
+class ScipClientTest : public ::testing::Test {
+ protected:
+  ScipClientConfig config_for(const LaserSimulator& sim) const {
+    ScipClientConfig config;
+    config.address = "127.0.0.1";
+    config.port = sim.port();
+    config.connect_timeout = std::chrono::milliseconds(500);
+    // Generous: the tests share two cores with builds; the mute test shortens it explicitly.
+    config.reply_timeout = std::chrono::milliseconds(1500);
+    config.reconnect_initial_backoff = std::chrono::milliseconds(10);
+    config.reconnect_max_backoff = std::chrono::milliseconds(40);
+    return config;
+  }
+
+  boost::asio::io_context io_;
+  World world_{wall_one_metre_ahead()};
+};
+
+TEST_F(ScipClientTest, HandshakeReadsTheUst10lxParameters) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClient client(io_, config_for(sim));
+  std::vector<LaserScan> scans;
+  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
+  ASSERT_TRUE(run_until(io_, [&] { return !scans.empty(); }));
+  const auto& info = client.sensor_info();
+  ASSERT_TRUE(info.has_value());
+  EXPECT_EQ(info->vendor, "Hokuyo Automatic Co., Ltd.");
+  EXPECT_EQ(info->protocol, "SCIP 2.0");
+  EXPECT_EQ(info->parameters.model, "UST-10LX");
+  EXPECT_EQ(info->parameters.min_range_mm, 20U);
+  EXPECT_EQ(info->parameters.max_range_mm, 30000U);
+  EXPECT_EQ(info->parameters.angular_resolution, 1440);
+  EXPECT_EQ(info->parameters.min_step, 0);
+  EXPECT_EQ(info->parameters.max_step, 1080);
+  EXPECT_EQ(info->parameters.front_step, 540);
+  EXPECT_EQ(info->parameters.scan_rpm, 2400);
+  EXPECT_FALSE(info->status_text.empty());
+  EXPECT_EQ(sim.commands_received("SC"), 1U);
+  EXPECT_EQ(sim.commands_received("BM"), 1U);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, StreamsMdScansOfTheWholeField) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClient client(io_, config_for(sim));
+  std::vector<LaserScan> scans;
+  std::vector<LaserError> errors;
+  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 5; }));
+  EXPECT_TRUE(errors.empty());
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    const LaserScan& scan = scans[i];
+    EXPECT_EQ(scan.scan_seq, i);
+    ASSERT_EQ(scan.size(), 1081U);
+    EXPECT_EQ(scan.start_step, 0);
+    EXPECT_EQ(scan.end_step, 1080);
+    EXPECT_NEAR(scan.angle_rad(0), -135.0 * std::numbers::pi / 180.0, 1e-9);
+    EXPECT_NEAR(scan.angle_rad(540), 0.0, 1e-9);
+    EXPECT_NEAR(scan.angle_rad(1080), 135.0 * std::numbers::pi / 180.0, 1e-9);
+    EXPECT_TRUE(scan.is_valid(540));
+    EXPECT_NEAR(static_cast<double>(scan.ranges_mm[540]), 1000.0, 1.0);
+    // Straight right the wall is parallel and 5 m long: nothing returns, an error code is kept.
+    EXPECT_FALSE(scan.is_valid(180));
+    EXPECT_LT(scan.ranges_mm[180], kMinRangeValueMm);
+    EXPECT_TRUE(scan.intensities.empty());
+  }
+  // The sensor clock moves forward between scans (no wrap within a test).
+  EXPECT_GT(scans.back().sensor_timestamp_ms, scans.front().sensor_timestamp_ms);
+  EXPECT_GE(scans.back().host_time, scans.front().host_time);
+  client.stop();
+  drain(io_);
+  EXPECT_EQ(sim.commands_received("QT"), 1U);
+  EXPECT_EQ(sim.commands_received("MD"), 1U);
+}
+
+TEST_F(ScipClientTest, StreamsIntensitiesWithMe) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClientConfig config = config_for(sim);
+  config.intensities = true;
+  config.start_step = 500;
+  config.end_step = 580;
+  config.cluster = 3;
+  ScipClient client(io_, config);
+  std::vector<LaserScan> scans;
+  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
+  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 2; }));
+  ASSERT_EQ(scans[0].size(), 27U);  // 81 steps in clusters of 3
+  EXPECT_EQ(scans[0].intensities.size(), 27U);
+  // Cluster 13 covers steps 539..541; its angle is the middle step, straight ahead.
+  EXPECT_NEAR(scans[0].angle_rad(13), 0.0, 1e-9);
+  EXPECT_GT(scans[0].intensities[13], 0U);
+  EXPECT_EQ(sim.commands_received("ME"), 1U);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, ReadsASingleScanWithGd) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClient client(io_, config_for(sim));
+  std::optional<LaserScan> scan;
+  std::optional<LaserError> error;
+  bool done = false;
+  client.read_single_scan(
+      [&](const std::optional<LaserScan>& s, const std::optional<LaserError>& e) {
+        scan = s;
+        error = e;
+        done = true;
+      });
+  ASSERT_TRUE(run_until(io_, [&] { return done; }));
+  ASSERT_FALSE(error.has_value()) << error->message;
+  ASSERT_TRUE(scan.has_value());
+  EXPECT_EQ(scan->size(), 1081U);
+  EXPECT_NEAR(static_cast<double>(scan->ranges_mm[540]), 1000.0, 1.0);
+  EXPECT_EQ(sim.commands_received("GD"), 1U);
+
+  // A second single scan reuses the connection.
+  done = false;
+  client.read_single_scan([&](const std::optional<LaserScan>& s, const std::optional<LaserError>&) {
+    scan = s;
+    done = true;
+  });
+  ASSERT_TRUE(run_until(io_, [&] { return done; }));
+  EXPECT_TRUE(scan.has_value());
+  EXPECT_EQ(client.connections_established(), 1U);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, ReconnectsAfterADroppedConnectionAndResumesStreaming) {
+  LaserSimulatorOptions options;
+  options.drop_after_scans = 3;
+  LaserSimulator sim(io_, world_, 0, options);
+  ScipClient client(io_, config_for(sim));
+  std::vector<LaserScan> scans;
+  std::vector<LaserError> errors;
+  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 8; }));
+  EXPECT_GE(client.connections_established(), 3U);
+  EXPECT_GE(sim.connections_accepted(), 3U);
+  ASSERT_FALSE(errors.empty());
+  EXPECT_EQ(errors.front().kind, LaserErrorKind::kConnectionLost);
+  // Sequence numbers continue across connections: consumers see one stream.
+  for (std::size_t i = 0; i < scans.size(); ++i) EXPECT_EQ(scans[i].scan_seq, i);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, AScanWithABadChecksumIsReportedAndSkipped) {
+  LaserSimulatorOptions options;
+  options.corrupt_every_scans = 3;
+  LaserSimulator sim(io_, world_, 0, options);
+  ScipClient client(io_, config_for(sim));
+  std::vector<LaserScan> scans;
+  std::vector<LaserError> errors;
+  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 6; }));
+  ASSERT_GE(errors.size(), 2U);
+  for (const auto& e : errors) {
+    EXPECT_EQ(e.kind, LaserErrorKind::kProtocol);
+    EXPECT_NE(e.message.find("checksum_mismatch"), std::string::npos) << e.message;
+  }
+  // The stream went on over the same connection; every delivered scan is intact.
+  EXPECT_EQ(client.connections_established(), 1U);
+  for (const auto& scan : scans) EXPECT_NEAR(static_cast<double>(scan.ranges_mm[540]), 1000.0, 1.0);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, ASensorThatNeverAnswersTimesOut) {
+  LaserSimulatorOptions options;
+  options.mute = true;
+  LaserSimulator sim(io_, world_, 0, options);
+  ScipClientConfig config = config_for(sim);
+  config.reconnect = false;
+  config.reply_timeout = std::chrono::milliseconds(200);
+  ScipClient client(io_, config);
+  std::vector<LaserError> errors;
+  client.start_streaming([](const LaserScan&) { FAIL() << "a mute sensor produced a scan"; },
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return !errors.empty() && !client.running(); }));
+  ASSERT_EQ(errors.size(), 1U);
+  EXPECT_EQ(errors[0].kind, LaserErrorKind::kTimeout);
+  EXPECT_EQ(errors[0].command, "SCIP2.0");
+  EXPECT_EQ(sim.connections_accepted(), 1U);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, ARefusedConnectionIsReportedAndRetried) {
+  std::uint16_t closed_port = 0;
+  {
+    boost::asio::ip::tcp::acceptor probe(
+        io_, boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), 0));
+    closed_port = probe.local_endpoint().port();
+  }
+  ScipClientConfig config;
+  config.address = "127.0.0.1";
+  config.port = closed_port;
+  config.reconnect_initial_backoff = std::chrono::milliseconds(5);
+  config.reconnect_max_backoff = std::chrono::milliseconds(10);
+  config.max_reconnect_attempts = 2;
+  ScipClient client(io_, config);
+  std::vector<LaserError> errors;
+  client.start_streaming([](const LaserScan&) {},
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return !client.running(); }));
+  ASSERT_EQ(errors.size(), 3U);  // the first attempt and two retries
+  for (const auto& e : errors) EXPECT_EQ(e.kind, LaserErrorKind::kConnectFailed);
+}
+
+TEST_F(ScipClientTest, AnErrorStatusIsSurfacedWithItsMeaning) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClientConfig config = config_for(sim);
+  config.end_step = 1200;  // beyond AMAX
+  config.reconnect = false;
+  ScipClient client(io_, config);
+  std::vector<LaserError> errors;
+  client.start_streaming([](const LaserScan&) {},
+                         [&](const LaserError& e) { errors.push_back(e); });
+  ASSERT_TRUE(run_until(io_, [&] { return !client.running(); }));
+  ASSERT_EQ(errors.size(), 1U);
+  EXPECT_EQ(errors[0].kind, LaserErrorKind::kSensorStatus);
+  EXPECT_EQ(errors[0].status, "04");
+  EXPECT_NE(errors[0].message.find("end step is out of range"), std::string::npos);
+  client.stop();
+  drain(io_);
+}
+
+TEST_F(ScipClientTest, ASingleScanWhileStreamingIsRefused) {
+  LaserSimulator sim(io_, world_, 0);
+  ScipClient client(io_, config_for(sim));
+  std::size_t scans = 0;
+  client.start_streaming([&](const LaserScan&) { ++scans; }, [](const LaserError&) {});
+  ASSERT_TRUE(run_until(io_, [&] { return scans >= 1; }));
+  std::optional<LaserError> error;
+  client.read_single_scan(
+      [&](const std::optional<LaserScan>&, const std::optional<LaserError>& e) { error = e; });
+  ASSERT_TRUE(run_until(io_, [&] { return error.has_value(); }));
+  EXPECT_EQ(error->kind, LaserErrorKind::kBusy);
+  client.stop();
+  drain(io_);
+}
+
+}  // namespace
+}  // namespace relay::laser

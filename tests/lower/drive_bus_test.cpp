@@ -1,0 +1,445 @@
+// DriveBus (CANopen master) against the drive simulator over an in-memory CAN bus.
+#include "relay/canopen/drive_bus.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "loopback_transport.hpp"
+#include "relay/canopen/cob_id.hpp"
+#include "relay/canopen/sdo.hpp"
+#include "relay/sim_drive/drive_simulator.hpp"
+#include "test_support.hpp"
+
+namespace relay::canopen {
+namespace {
+
+using relay::test::run_for;
+using relay::test::run_until;
+using sim_drive::DriveSimulator;
+using sim_drive::DriveSimulatorConfig;
+
+DriveConfig fast_drive_config() {
+  DriveConfig config;
+  config.heartbeat_producer_ms = 20;
+  config.heartbeat_timeout = std::chrono::milliseconds(100);
+  config.tpdo1_event_timer_ms = 20;
+  config.sdo_timeout = std::chrono::milliseconds(100);
+  config.state_timeout = std::chrono::milliseconds(300);
+  config.profile_acceleration_rpm_per_s = 50000.0;
+  config.profile_deceleration_rpm_per_s = 50000.0;
+  return config;
+}
+
+class DriveBusTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    spdlog::set_level(spdlog::level::warn);
+    DriveSimulatorConfig sim_config;
+    sim_config.tick_period = std::chrono::milliseconds(2);
+    sim_config.drive.heartbeat_ms = 20;
+    simulator_.emplace(io_, sim_config);
+    simulator_->attach(loop_.devices());
+    simulator_->start();
+    DriveBusConfig bus_config;
+    bus_config.drive = fast_drive_config();
+    bus_.emplace(io_, loop_.master(), bus_config);
+    bus_->set_fault_handler([this](const DriveFault& fault) { reported_.push_back(fault); });
+    bus_->open();
+  }
+
+  std::vector<DriveFault> bring_up() {
+    std::optional<std::vector<DriveFault>> result;
+    bus_->bring_up([&result](const std::vector<DriveFault>& failures) { result = failures; });
+    EXPECT_TRUE(run_until(io_, [&] { return result.has_value(); })) << "bring-up never finished";
+    return result.value_or(std::vector<DriveFault>{});
+  }
+
+  std::vector<DriveFault> fault_reset() {
+    std::optional<std::vector<DriveFault>> result;
+    bus_->fault_reset([&result](const std::vector<DriveFault>& failures) { result = failures; });
+    EXPECT_TRUE(run_until(io_, [&] { return result.has_value(); })) << "fault reset never finished";
+    return result.value_or(std::vector<DriveFault>{});
+  }
+
+  bool feedback_near(std::size_t index, double rpm) const {
+    const auto& feedback = bus_->drive(index).feedback();
+    return feedback && std::abs(feedback->actual_rpm - rpm) < 1.0;
+  }
+
+  void drive_at(const std::array<double, 4>& rpm) {
+    ASSERT_TRUE(bus_->set_target_rpm(rpm));
+    ASSERT_TRUE(run_until(io_, [&] {
+      for (std::size_t i = 0; i < 4; ++i) {
+        if (!feedback_near(i, rpm[i])) return false;
+      }
+      return true;
+    })) << "drives never reached their targets";
+  }
+
+  boost::asio::io_context io_;
+  relay::test::LoopbackBus loop_{io_};
+  std::optional<DriveSimulator> simulator_;
+  std::optional<DriveBus> bus_;
+  std::vector<DriveFault> reported_;
+};
+
+TEST_F(DriveBusTest, BringUpConfiguresAndEnablesEveryDrive) {
+  const auto failures = bring_up();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_TRUE(bus_->all_enabled());
+  EXPECT_FALSE(bus_->fault_latched());
+  for (std::uint8_t node : simulator_->node_ids()) {
+    const auto& drive = simulator_->drive(node);
+    EXPECT_EQ(drive.nmt_state(), NmtState::kOperational) << int(node);
+    EXPECT_EQ(drive.state(), Cia402State::kOperationEnabled) << int(node);
+    EXPECT_EQ(drive.mode_of_operation(), kModeProfileVelocity);
+    EXPECT_EQ(drive.heartbeat_ms(), fast_drive_config().heartbeat_producer_ms);
+    EXPECT_EQ(drive.rpdo1_mapping(), rpdo1_mapping());
+    EXPECT_EQ(drive.tpdo1_mapping(), tpdo1_mapping());
+  }
+  for (const DriveStatus& status : bus_->status()) {
+    EXPECT_EQ(status.phase, DrivePhase::kEnabled);
+    EXPECT_EQ(status.nmt_state, NmtState::kOperational);
+    ASSERT_TRUE(status.feedback.has_value());
+    EXPECT_EQ(status.feedback->state, Cia402State::kOperationEnabled);
+  }
+  // The enable sequence went out in CiA 402 order on node 1's RPDO1.
+  std::vector<std::uint16_t> controlwords;
+  for (const auto& frame : loop_.sent_by_master(cob::kRpdo1 + 1)) {
+    const auto pdo = parse_rpdo1(frame);
+    ASSERT_TRUE(pdo.has_value());
+    if (controlwords.empty() || controlwords.back() != pdo->controlword) {
+      controlwords.push_back(pdo->controlword);
+    }
+  }
+  EXPECT_EQ(controlwords,
+            (std::vector<std::uint16_t>{0x0000, controlword::kFaultReset, controlword::kShutdown,
+                                        controlword::kSwitchOn, controlword::kEnableOperation}));
+}
+
+TEST_F(DriveBusTest, TargetsReachTheDrivesAndFeedbackReturns) {
+  ASSERT_TRUE(bring_up().empty());
+  const std::array<double, 4> rpm{120.0, -240.0, 360.0, -480.0};
+  drive_at(rpm);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(simulator_->drive(simulator_->node_ids()[i]).target_velocity(),
+              static_cast<std::int32_t>(rpm[i]));
+  }
+  const auto actual = simulator_->actual_rpm();
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(actual[i], rpm[i], 1.0);
+
+  bus_->stop();
+  ASSERT_TRUE(run_until(io_, [&] {
+    return feedback_near(0, 0) && feedback_near(1, 0) && feedback_near(2, 0) && feedback_near(3, 0);
+  }));
+  EXPECT_TRUE(bus_->all_enabled());  // stop keeps operation enabled
+}
+
+TEST_F(DriveBusTest, RejectsBadTargets) {
+  ASSERT_TRUE(bring_up().empty());
+  loop_.clear_log();
+  EXPECT_FALSE(bus_->set_target_rpm(std::vector<double>{1.0, 2.0, 3.0}));
+  EXPECT_FALSE(bus_->set_target_rpm(
+      std::array<double, 4>{1.0, std::numeric_limits<double>::quiet_NaN(), 3.0, 4.0}));
+  EXPECT_FALSE(bus_->set_target_rpm(
+      std::array<double, 4>{1.0, 2.0, std::numeric_limits<double>::infinity(), 4.0}));
+  EXPECT_TRUE(loop_.sent_by_master(cob::kRpdo1 + 1).empty());
+}
+
+TEST_F(DriveBusTest, TargetsRefusedBeforeBringUp) {
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 2.0, 3.0, 4.0}));
+}
+
+TEST_F(DriveBusTest, EmcyOnOneDriveStopsAllAndIsReported) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({300.0, 300.0, 300.0, 300.0});
+  simulator_->inject_emcy(2, 0x2310);
+  ASSERT_TRUE(run_until(io_, [&] { return !reported_.empty(); }));
+  const DriveFault& fault = reported_.front();
+  EXPECT_EQ(fault.kind, DriveFault::Kind::kEmcy);
+  EXPECT_EQ(fault.node_id, 2);
+  EXPECT_EQ(fault.error_code, 0x2310);
+  EXPECT_NE(fault.description.find("continuous over-current"), std::string::npos)
+      << fault.description;
+  EXPECT_TRUE(bus_->fault_latched());
+  EXPECT_EQ(bus_->drive(1).phase(), DrivePhase::kFault);
+
+  // Every drive comes to rest, the healthy ones by a commanded zero target.
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (double rpm : simulator_->actual_rpm()) {
+      if (std::abs(rpm) > 0.5) return false;
+    }
+    return true;
+  }));
+  for (std::uint8_t node : {1, 3, 4}) {
+    EXPECT_EQ(simulator_->drive(node).target_velocity(), 0) << int(node);
+    EXPECT_EQ(simulator_->drive(node).state(), Cia402State::kOperationEnabled) << int(node);
+  }
+  EXPECT_EQ(simulator_->drive(2).state(), Cia402State::kFault);
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{100.0, 100.0, 100.0, 100.0}));
+}
+
+TEST_F(DriveBusTest, FaultResetRecoversFromEmcy) {
+  ASSERT_TRUE(bring_up().empty());
+  simulator_->inject_emcy(3, 0x3210);
+  ASSERT_TRUE(run_until(io_, [&] { return bus_->fault_latched(); }));
+  ASSERT_TRUE(run_until(io_, [&] { return simulator_->drive(3).state() == Cia402State::kFault; }));
+
+  const auto failures = fault_reset();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_FALSE(bus_->fault_latched());
+  EXPECT_TRUE(bus_->all_enabled());
+  EXPECT_EQ(simulator_->drive(3).state(), Cia402State::kOperationEnabled);
+  // The reset edge went out: 0x80 after a controlword with bit 7 clear.
+  const auto frames = loop_.sent_by_master(cob::kRpdo1 + 3);
+  bool saw_edge = false;
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    const auto before = parse_rpdo1(frames[i - 1]);
+    const auto now = parse_rpdo1(frames[i]);
+    if (before && now && (before->controlword & 0x80) == 0 && now->controlword == 0x80) {
+      saw_edge = true;
+    }
+  }
+  EXPECT_TRUE(saw_edge);
+  drive_at({50.0, 60.0, 70.0, 80.0});
+}
+
+TEST_F(DriveBusTest, SilentDriveIsAHeartbeatFaultThatStopsAll) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({200.0, 200.0, 200.0, 200.0});
+  simulator_->set_silent(4, true);
+  ASSERT_TRUE(run_until(io_, [&] { return !reported_.empty(); }));
+  EXPECT_EQ(reported_.front().kind, DriveFault::Kind::kHeartbeatTimeout);
+  EXPECT_EQ(reported_.front().node_id, 4);
+  ASSERT_TRUE(run_until(
+      io_, [&] { return feedback_near(0, 0) && feedback_near(1, 0) && feedback_near(2, 0); }));
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+
+  // A drive that stays silent cannot be reset...
+  auto failures = fault_reset();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures.front().node_id, 4);
+  EXPECT_TRUE(bus_->fault_latched());
+  // ...one that talks again is brought up from the start.
+  simulator_->set_silent(4, false);
+  failures = fault_reset();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_FALSE(bus_->fault_latched());
+  drive_at({10.0, 20.0, 30.0, 40.0});
+}
+
+TEST_F(DriveBusTest, SdoAbortDuringBringUpFailsThatDriveAndStopsTheRest) {
+  simulator_->inject_sdo_abort(2, od::kModesOfOperation, 0, sdo_abort::kInvalidValue);
+  const auto failures = bring_up();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures.front().kind, DriveFault::Kind::kBringUpFailed);
+  EXPECT_EQ(failures.front().node_id, 2);
+  EXPECT_EQ(failures.front().abort_code, sdo_abort::kInvalidValue);
+  EXPECT_NE(failures.front().description.find("0x6060:00"), std::string::npos)
+      << failures.front().description;
+  EXPECT_NE(failures.front().description.find("invalid value"), std::string::npos);
+  EXPECT_EQ(bus_->drive(1).phase(), DrivePhase::kFailed);
+  EXPECT_TRUE(bus_->fault_latched());
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+  EXPECT_NE(simulator_->drive(2).state(), Cia402State::kOperationEnabled);
+
+  simulator_->drive(2).clear_sdo_aborts();
+  const auto retry = fault_reset();
+  ASSERT_TRUE(retry.empty()) << retry.front().description;
+  EXPECT_TRUE(bus_->all_enabled());
+}
+
+TEST_F(DriveBusTest, BringUpClearsAFaultLeftFromBefore) {
+  simulator_->inject_emcy(1, 0x7121);
+  ASSERT_TRUE(run_until(io_, [&] { return simulator_->drive(1).state() == Cia402State::kFault; }));
+  const auto failures = bring_up();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_TRUE(bus_->all_enabled());
+  EXPECT_EQ(simulator_->drive(1).state(), Cia402State::kOperationEnabled);
+}
+
+TEST_F(DriveBusTest, EnableWorksWithoutTpdoEventTimer) {
+  // Only state changes produce TPDO1 now; a step whose state is already reached is
+  // confirmed by the statusword read that goes with it.
+  DriveBusConfig config;
+  config.drive = fast_drive_config();
+  config.drive.tpdo1_event_timer_ms = 0;
+  bus_.reset();
+  bus_.emplace(io_, loop_.master(), config);
+  bus_->open();
+  ASSERT_TRUE(bring_up().empty());
+  ASSERT_TRUE(fault_reset().empty());  // nothing to reset: completes at once
+  EXPECT_TRUE(bus_->all_enabled());
+  drive_at({11.0, 22.0, 33.0, 44.0});
+}
+
+TEST_F(DriveBusTest, MissingDriveFailsBringUpWithClearReason) {
+  DriveBusConfig config;
+  config.node_ids = {1, 2, 3, 4, 9};  // node 9 is not on the bus
+  config.drive = fast_drive_config();
+  config.drive.state_retries = 1;
+  bus_.reset();
+  bus_.emplace(io_, loop_.master(), config);
+  loop_.master().close();
+  bus_->open();
+  const auto failures = bring_up();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures.front().node_id, 9);
+  EXPECT_NE(failures.front().description.find("boot-up"), std::string::npos)
+      << failures.front().description;
+}
+
+TEST_F(DriveBusTest, QuickStopHoldsUntilFaultReset) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({400.0, 400.0, 400.0, 400.0});
+  bus_->quick_stop();
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (std::uint8_t node : simulator_->node_ids()) {
+      if (simulator_->drive(node).state() != Cia402State::kQuickStopActive ||
+          std::abs(simulator_->drive(node).actual_rpm()) > 0.5) {
+        return false;
+      }
+    }
+    return true;
+  }));
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+  ASSERT_TRUE(fault_reset().empty());
+  EXPECT_TRUE(bus_->all_enabled());
+  drive_at({-30.0, -30.0, -30.0, -30.0});
+}
+
+TEST_F(DriveBusTest, DriveRebootWhileEnabledIsAFault) {
+  ASSERT_TRUE(bring_up().empty());
+  simulator_->receive(make_nmt(NmtCommand::kResetNode, 1));  // as if node 1 lost power
+  ASSERT_TRUE(run_until(io_, [&] { return !reported_.empty(); }));
+  EXPECT_EQ(reported_.front().kind, DriveFault::Kind::kNmtState);
+  EXPECT_EQ(reported_.front().node_id, 1);
+  ASSERT_TRUE(fault_reset().empty());
+  EXPECT_TRUE(bus_->all_enabled());
+}
+
+TEST_F(DriveBusTest, TransportErrorLatchesAFault) {
+  ASSERT_TRUE(bring_up().empty());
+  loop_.master().fail(std::make_error_code(std::errc::io_error), "adapter unplugged");
+  ASSERT_EQ(reported_.size(), 1u);
+  EXPECT_EQ(reported_.front().kind, DriveFault::Kind::kTransport);
+  EXPECT_NE(reported_.front().description.find("adapter unplugged"), std::string::npos);
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+}
+
+TEST_F(DriveBusTest, PerFrameTransportErrorIsOnlyCounted) {
+  ASSERT_TRUE(bring_up().empty());
+  loop_.master().fail(std::make_error_code(std::errc::protocol_error), "adapter BEL for t2016...");
+  loop_.master().fail(std::make_error_code(std::errc::timed_out), "no reply to t2016...");
+  EXPECT_TRUE(reported_.empty());
+  EXPECT_FALSE(bus_->fault_latched());
+  EXPECT_EQ(bus_->transport_warnings(), 2u);
+  EXPECT_TRUE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+}
+
+TEST_F(DriveBusTest, InvertedNodesGetTheOppositeDriveVelocity) {
+  DriveBusConfig config;
+  config.drive = fast_drive_config();
+  config.inverted_nodes = {2, 4};
+  bus_.reset();
+  bus_.emplace(io_, loop_.master(), config);
+  bus_->open();
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({100.0, 100.0, 100.0, 100.0});  // feedback is in our convention again
+  EXPECT_EQ(simulator_->drive(1).target_velocity(), 100);
+  EXPECT_EQ(simulator_->drive(2).target_velocity(), -100);
+  EXPECT_EQ(simulator_->drive(3).target_velocity(), 100);
+  EXPECT_EQ(simulator_->drive(4).target_velocity(), -100);
+}
+
+// A node that boots but never answers SDO: the client retries exactly sdo_retries times,
+// aborts each timed-out transfer (0x05040000) and fails with a timeout.
+TEST(Cia402DriveTest, SdoTimeoutRetriesThenFails) {
+  spdlog::set_level(spdlog::level::off);
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  loop.devices().open(
+      [&loop](const can::CanFrame& frame) {
+        if (const auto nmt = parse_nmt(frame);
+            nmt && nmt->command == NmtCommand::kResetCommunication) {
+          loop.devices().send(make_heartbeat(1, NmtState::kBootUp));
+        }
+      },
+      nullptr);
+  DriveConfig config = fast_drive_config();
+  config.sdo_timeout = std::chrono::milliseconds(20);
+  config.sdo_retries = 2;
+  Cia402Drive drive(io, loop.master(), 1, config);
+  loop.master().open([&drive](const can::CanFrame& frame) { drive.handle_frame(frame); }, nullptr);
+  std::optional<std::optional<DriveFault>> result;
+  drive.bring_up([&result](const std::optional<DriveFault>& failure) { result = failure; });
+  ASSERT_TRUE(run_until(io, [&] { return result.has_value(); }));
+  ASSERT_TRUE(result->has_value());
+  EXPECT_EQ((*result)->abort_code, sdo_abort::kTimeout);
+  EXPECT_NE((*result)->description.find("3 attempt(s)"), std::string::npos)
+      << (*result)->description;
+  int requests = 0;
+  int aborts = 0;
+  for (const auto& frame : loop.sent_by_master(cob::kSdoRx + 1)) {
+    const auto request = parse_sdo_request(frame);
+    ASSERT_TRUE(request.has_value());
+    if (request->kind == SdoRequest::Kind::kAbort) {
+      ++aborts;
+      EXPECT_EQ(request->abort_code, sdo_abort::kTimeout);
+    } else {
+      ++requests;
+      EXPECT_EQ(request->index, od::kRpdo1Communication);  // the first configuration write
+    }
+  }
+  EXPECT_EQ(requests, 1 + config.sdo_retries);
+  EXPECT_EQ(aborts, 1 + config.sdo_retries);
+  EXPECT_EQ(drive.phase(), DrivePhase::kFailed);
+}
+
+TEST(DriveBusConfigTest, InvalidDriveConfigIsRejected) {
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  auto make = [&](auto edit) {
+    DriveBusConfig config;
+    edit(config);
+    DriveBus bus(io, loop.master(), config);
+  };
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.inverted_nodes = {5}; }), std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.drive.sdo_retries = -1; }), std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.drive.sdo_timeout = std::chrono::milliseconds(0); }),
+               std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) {
+                 c.drive.profile_acceleration_rpm_per_s = std::numeric_limits<double>::quiet_NaN();
+               }),
+               std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) {
+                 c.drive.heartbeat_timeout =
+                     std::chrono::milliseconds(c.drive.heartbeat_producer_ms);
+               }),
+               std::invalid_argument);
+  EXPECT_NO_THROW(make([](DriveBusConfig& c) { c.inverted_nodes = {2, 4}; }));
+}
+
+TEST(DriveBusConfigTest, InvalidNodeListsAreRejected) {
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  DriveBusConfig config;
+  config.node_ids = {};
+  EXPECT_THROW(DriveBus(io, loop.master(), config), std::invalid_argument);
+  config.node_ids = {1, 1};
+  EXPECT_THROW(DriveBus(io, loop.master(), config), std::invalid_argument);
+  config.node_ids = {0};
+  EXPECT_THROW(DriveBus(io, loop.master(), config), std::invalid_argument);
+  config.node_ids = {128};
+  EXPECT_THROW(DriveBus(io, loop.master(), config), std::invalid_argument);
+  config.node_ids = {1};
+  config.drive.velocity_units_per_rpm = 0.0;
+  EXPECT_THROW(DriveBus(io, loop.master(), config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace relay::canopen

@@ -1,0 +1,308 @@
+#include "relay/perception/surf.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sample_data.hpp"
+
+namespace relay::perception {
+namespace {
+
+using test::load_gray;
+
+struct Features {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+Features run(cv::Feature2D& f, const cv::Mat& image, const cv::Mat& mask = {}) {
+  Features out;
+  f.detectAndCompute(image, mask, out.keypoints, out.descriptors);
+  return out;
+}
+
+TEST(Surf, BehavesAsAFeature2D) {
+  const cv::Ptr<cv::Feature2D> f = Surf::create();
+  EXPECT_EQ(f->descriptorSize(), 64);
+  EXPECT_EQ(f->descriptorType(), CV_32F);
+  EXPECT_EQ(f->defaultNorm(), cv::NORM_L2);
+  EXPECT_EQ(f->getDefaultName(), "relay.perception.Surf");
+}
+
+TEST(Surf, KeypointCountAndFieldsAreSaneOnBox) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat box = load_gray("box.png");
+  auto surf = Surf::create();
+  const Features f = run(*surf, box);
+  EXPECT_GE(f.keypoints.size(), 20u);
+  EXPECT_LE(f.keypoints.size(), 2000u);
+  ASSERT_EQ(f.descriptors.rows, static_cast<int>(f.keypoints.size()));
+  EXPECT_EQ(f.descriptors.cols, 64);
+  for (const cv::KeyPoint& kp : f.keypoints) {
+    EXPECT_GE(kp.pt.x, 0.f);
+    EXPECT_GE(kp.pt.y, 0.f);
+    EXPECT_LT(kp.pt.x, static_cast<float>(box.cols));
+    EXPECT_LT(kp.pt.y, static_cast<float>(box.rows));
+    EXPECT_GE(kp.size, 9.f * 0.5f);
+    EXPECT_TRUE(kp.class_id == 0 || kp.class_id == 1);
+    EXPECT_GT(kp.response, surf->params().hessian_threshold);
+    EXPECT_GE(kp.angle, 0.f);
+    EXPECT_LT(kp.angle, 360.f);
+  }
+  // Both Laplacian signs occur on a real image.
+  const auto positive = std::count_if(f.keypoints.begin(), f.keypoints.end(),
+                                      [](const cv::KeyPoint& k) { return k.class_id == 1; });
+  EXPECT_GT(positive, 0);
+  EXPECT_LT(positive, static_cast<long>(f.keypoints.size()));
+}
+
+TEST(Surf, LowerThresholdGivesMoreKeypoints) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat box = load_gray("box.png");
+  const Features strict = run(*Surf::create(1000.0), box);
+  const Features loose = run(*Surf::create(100.0), box);
+  EXPECT_GT(loose.keypoints.size(), strict.keypoints.size());
+}
+
+TEST(Surf, DescriptorsHaveUnitNorm) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const Features f = run(*Surf::create(), load_gray("box_in_scene.png"));
+  ASSERT_GT(f.descriptors.rows, 0);
+  for (int r = 0; r < f.descriptors.rows; ++r) {
+    EXPECT_NEAR(cv::norm(f.descriptors.row(r), cv::NORM_L2), 1.0, 1e-4) << "row " << r;
+  }
+}
+
+TEST(Surf, RepeatabilityOnGrafAtLeastComparableToSift) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  RELAY_REQUIRE_SAMPLE("graf3.png");
+  RELAY_REQUIRE_SAMPLE("H1to3p.xml");
+  const cv::Mat g1 = load_gray("graf1.png");
+  const cv::Mat g3 = load_gray("graf3.png");
+  const cv::Mat H(test::load_graf_homography());
+  auto repeatability = [&](cv::Ptr<cv::Feature2D> f) {
+    std::vector<cv::KeyPoint> k1, k3;
+    f->detect(g1, k1);
+    f->detect(g3, k3);
+    float rep = 0.f;
+    int correspondences = 0;
+    cv::evaluateFeatureDetector(g1, g3, H, &k1, &k3, rep, correspondences);
+    return std::pair<float, int>(rep, correspondences);
+  };
+  const auto [surf_rep, surf_corr] = repeatability(Surf::create());
+  const auto [sift_rep, sift_corr] = repeatability(cv::SIFT::create());
+  RecordProperty("surf_repeatability", std::to_string(surf_rep));
+  RecordProperty("sift_repeatability", std::to_string(sift_rep));
+  EXPECT_GT(surf_rep, 0.35f);
+  EXPECT_GE(surf_rep, 0.8f * sift_rep);
+  EXPECT_GT(surf_corr, 50);
+}
+
+// Maps a point of the original image into the image rotated 90 degrees clockwise.
+cv::Point2f rotate_cw(const cv::Point2f& p, int rows) {
+  return {static_cast<float>(rows - 1) - p.y, p.x};
+}
+
+TEST(Surf, DescriptorsAreRotationInvariant) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const cv::Mat image = load_gray("box_in_scene.png");
+  cv::Mat rotated;
+  cv::rotate(image, rotated, cv::ROTATE_90_CLOCKWISE);
+  auto surf = Surf::create();
+  const Features a = run(*surf, image);
+  const Features b = run(*surf, rotated);
+  ASSERT_GT(a.keypoints.size(), 30u);
+  int pairs = 0, nearest_is_corresponding = 0, angle_ok = 0;
+  std::vector<double> distances;
+  for (std::size_t i = 0; i < a.keypoints.size(); ++i) {
+    const cv::KeyPoint& ka = a.keypoints[i];
+    const cv::Point2f expected = rotate_cw(ka.pt, image.rows);
+    int corr = -1;
+    float best = 1.5f;
+    for (std::size_t j = 0; j < b.keypoints.size(); ++j) {
+      const float d = static_cast<float>(cv::norm(b.keypoints[j].pt - expected));
+      const float size_ratio = b.keypoints[j].size / ka.size;
+      if (d < best && size_ratio > 0.8f && size_ratio < 1.25f) {
+        best = d;
+        corr = static_cast<int>(j);
+      }
+    }
+    if (corr < 0) continue;
+    ++pairs;
+    const double d_corr = cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(corr));
+    distances.push_back(d_corr);
+    double d_min = 1e9;
+    int arg_min = -1;
+    for (int j = 0; j < b.descriptors.rows; ++j) {
+      const double d = cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(j));
+      if (d < d_min) {
+        d_min = d;
+        arg_min = j;
+      }
+    }
+    if (arg_min == corr) ++nearest_is_corresponding;
+    float delta = std::fmod(b.keypoints[corr].angle - ka.angle + 720.f, 360.f);
+    if (std::abs(delta - 90.f) < 15.f) ++angle_ok;
+  }
+  ASSERT_GT(pairs, 20) << "too few repeated keypoints after a 90 degree rotation";
+  std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+  EXPECT_LT(distances[distances.size() / 2], 0.25);
+  EXPECT_GT(static_cast<double>(nearest_is_corresponding) / pairs, 0.7);
+  EXPECT_GT(static_cast<double>(angle_ok) / pairs, 0.7);
+}
+
+TEST(Surf, UprightModeHasZeroAnglesAndSameKeypoints) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat box = load_gray("box.png");
+  SurfParams p;
+  const Features oriented = run(*Surf::create(p), box);
+  p.upright = true;
+  const Features upright = run(*Surf::create(p), box);
+  ASSERT_EQ(upright.keypoints.size(), oriented.keypoints.size());
+  bool any_descriptor_differs = false;
+  for (std::size_t i = 0; i < upright.keypoints.size(); ++i) {
+    EXPECT_EQ(upright.keypoints[i].angle, 0.f);
+    EXPECT_EQ(upright.keypoints[i].pt, oriented.keypoints[i].pt);
+    EXPECT_NEAR(cv::norm(upright.descriptors.row(static_cast<int>(i))), 1.0, 1e-4);
+    if (cv::norm(upright.descriptors.row(static_cast<int>(i)),
+                 oriented.descriptors.row(static_cast<int>(i))) > 1e-3) {
+      any_descriptor_differs = true;
+    }
+  }
+  EXPECT_TRUE(any_descriptor_differs);
+}
+
+TEST(Surf, MaskIsRespected) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const cv::Mat image = load_gray("box_in_scene.png");
+  cv::Mat mask = cv::Mat::zeros(image.size(), CV_8U);
+  const cv::Rect allowed(image.cols / 4, image.rows / 4, image.cols / 2, image.rows / 2);
+  mask(allowed).setTo(255);
+  auto surf = Surf::create();
+  const Features all = run(*surf, image);
+  const Features masked = run(*surf, image, mask);
+  ASSERT_GT(masked.keypoints.size(), 0u);
+  EXPECT_LT(masked.keypoints.size(), all.keypoints.size());
+  EXPECT_EQ(masked.descriptors.rows, static_cast<int>(masked.keypoints.size()));
+  for (const cv::KeyPoint& kp : masked.keypoints) {
+    EXPECT_NE(mask.at<uchar>(cvRound(kp.pt.y), cvRound(kp.pt.x)), 0) << kp.pt;
+  }
+  // Every unmasked keypoint inside the allowed area is still found with the mask.
+  int inside = 0;
+  for (const cv::KeyPoint& kp : all.keypoints) {
+    if (mask.at<uchar>(cvRound(kp.pt.y), cvRound(kp.pt.x)) != 0) ++inside;
+  }
+  EXPECT_EQ(inside, static_cast<int>(masked.keypoints.size()));
+
+  const Features none = run(*surf, image, cv::Mat::zeros(image.size(), CV_8U));
+  EXPECT_TRUE(none.keypoints.empty());
+  std::vector<cv::KeyPoint> kps;
+  EXPECT_THROW(surf->detect(image, kps, cv::Mat::zeros(10, 10, CV_8U)), cv::Exception);
+}
+
+TEST(Surf, ComputeOnProvidedKeypointsMatchesDetectAndCompute) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat box = load_gray("box.png");
+  auto surf = Surf::create();
+  const Features both = run(*surf, box);
+  std::vector<cv::KeyPoint> kps = both.keypoints;
+  cv::Mat desc;
+  surf->compute(box, kps, desc);
+  ASSERT_EQ(kps.size(), both.keypoints.size());
+  EXPECT_LT(cv::norm(desc, both.descriptors, cv::NORM_INF), 1e-5);
+  for (std::size_t i = 0; i < kps.size(); ++i) {
+    EXPECT_EQ(kps[i].class_id, both.keypoints[i].class_id);
+  }
+}
+
+TEST(Surf, SingleAndMultiThreadedResultsAreIdentical) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  const cv::Mat g1 = load_gray("graf1.png");
+  auto surf = Surf::create();
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const Features one = run(*surf, g1);
+  cv::setNumThreads(threads);
+  const Features many = run(*surf, g1);
+  ASSERT_EQ(one.keypoints.size(), many.keypoints.size());
+  EXPECT_EQ(cv::norm(one.descriptors, many.descriptors, cv::NORM_INF), 0.0);
+}
+
+TEST(Surf, ConvertsColorAndSixteenBitInput) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat gray = load_gray("box.png");
+  auto surf = Surf::create();
+  const Features ref = run(*surf, gray);
+  cv::Mat bgr;
+  cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
+  EXPECT_EQ(run(*surf, bgr).keypoints.size(), ref.keypoints.size());
+  cv::Mat wide;
+  gray.convertTo(wide, CV_16U, 257.0);
+  EXPECT_EQ(run(*surf, wide).keypoints.size(), ref.keypoints.size());
+}
+
+TEST(Surf, RejectsUnsupportedInputClearly) {
+  auto surf = Surf::create();
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  EXPECT_THROW(surf->detectAndCompute(cv::Mat::zeros(64, 64, CV_32F), cv::noArray(), kps, desc),
+               cv::Exception);
+  EXPECT_THROW(surf->detectAndCompute(cv::Mat::zeros(64, 64, CV_8UC2), cv::noArray(), kps, desc),
+               cv::Exception);
+  EXPECT_THROW(Surf::create(-1.0), cv::Exception);
+  EXPECT_THROW(Surf::create(100.0, 0), cv::Exception);
+  EXPECT_THROW(Surf::create(100.0, 4, 2), cv::Exception);
+}
+
+TEST(Surf, EmptyAndTinyImagesGiveNoKeypoints) {
+  auto surf = Surf::create();
+  std::vector<cv::KeyPoint> kps{cv::KeyPoint(1.f, 1.f, 9.f)};
+  cv::Mat desc;
+  surf->detectAndCompute(cv::Mat(), cv::noArray(), kps, desc);
+  EXPECT_TRUE(kps.empty());
+  EXPECT_TRUE(desc.empty());
+  cv::Mat tiny(5, 5, CV_8U);
+  cv::randu(tiny, 0, 255);
+  surf->detectAndCompute(tiny, cv::noArray(), kps, desc);
+  EXPECT_TRUE(kps.empty());
+  // Provided keypoints on a tiny image are still described (clipped wavelets), not crashed on.
+  std::vector<cv::KeyPoint> given{cv::KeyPoint(2.f, 2.f, 9.f), cv::KeyPoint(50.f, 50.f, 9.f)};
+  surf->compute(tiny, given, desc);
+  ASSERT_EQ(given.size(), 1u);
+  EXPECT_EQ(desc.rows, 1);
+}
+
+TEST(Surf, FlatImageHasNoKeypoints) {
+  auto surf = Surf::create(1.0);
+  std::vector<cv::KeyPoint> kps;
+  surf->detect(cv::Mat(240, 320, CV_8U, cv::Scalar(128)), kps);
+  EXPECT_TRUE(kps.empty());
+}
+
+}  // namespace
+}  // namespace relay::perception
+
+namespace relay::perception {
+namespace {
+
+TEST(Surf, CoarserInitialSamplingStillDetectsAndDescribes) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const cv::Mat image = test::load_gray("box_in_scene.png");
+  SurfParams p;
+  p.initial_sampling_step = 2;
+  auto surf = Surf::create(p);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  surf->detectAndCompute(image, cv::noArray(), kps, desc);
+  ASSERT_GT(kps.size(), 20u);
+  ASSERT_EQ(desc.rows, static_cast<int>(kps.size()));
+  for (int r = 0; r < desc.rows; ++r) EXPECT_NEAR(cv::norm(desc.row(r)), 1.0, 1e-4);
+  EXPECT_THROW(Surf::create(100.0, 4, 4, false, 0), cv::Exception);
+}
+
+}  // namespace
+}  // namespace relay::perception
