@@ -2,3 +2,4 @@
 add_subdirectory(world)
 add_subdirectory(laser)
 add_subdirectory(drive)
+add_subdirectory(robot)

@@ -1,0 +1,1 @@
+# Filled in by the tests/e2e_lower work.

@@ -1,0 +1,1 @@
+# Filled in by the tests/sim_robot work.
