@@ -1,3 +1,4 @@
+add_subdirectory(outbox)
 add_subdirectory(perception)
 add_subdirectory(laser)
 add_subdirectory(decision)

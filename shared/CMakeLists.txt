@@ -3,6 +3,7 @@ add_library(relay_shared
   src/movement_mode.cpp
   src/command.cpp
   src/summary_stats.cpp
+  src/time_text.cpp
 )
 add_library(relay::shared ALIAS relay_shared)
 target_include_directories(relay_shared PUBLIC

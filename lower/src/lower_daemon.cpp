@@ -5,6 +5,8 @@
 
 #include <boost/asio/post.hpp>
 
+#include "relay/shared/time_text.hpp"
+
 namespace relay::lower {
 
 namespace {
@@ -15,7 +17,7 @@ constexpr std::chrono::milliseconds kWatchdogPeriod{20};
 constexpr std::size_t kMaxPendingFeedback = 4000;
 
 TimePoint system_now() {
-  return std::chrono::time_point_cast<std::chrono::microseconds>(Clock::now());
+  return now_us();
 }
 
 }  // namespace

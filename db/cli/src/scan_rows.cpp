@@ -1,10 +1,10 @@
 #include "relay/dbcli/scan_rows.hpp"
 
+#include "relay/shared/time_text.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <ctime>
 #include <numbers>
 #include <random>
 
@@ -13,16 +13,7 @@ namespace relay::dbcli {
 namespace {
 
 std::string iso_time(std::chrono::system_clock::time_point t) {
-  const auto us =
-      std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count();
-  const std::time_t seconds = static_cast<std::time_t>(us / 1000000);
-  std::tm tm{};
-  gmtime_r(&seconds, &tm);
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02d %02d:%02d:%02d.%06lld+00", tm.tm_year + 1900,
-                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
-                static_cast<long long>(us % 1000000));
-  return buf;
+  return to_timestamptz(std::chrono::time_point_cast<std::chrono::microseconds>(t));
 }
 
 }  // namespace

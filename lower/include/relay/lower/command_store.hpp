@@ -54,7 +54,4 @@ class CommandStore {
   std::int32_t robot_id_;
 };
 
-// timestamptz text for parameters; microsecond precision, UTC.
-std::string to_timestamptz(TimePoint t);
-
 }  // namespace relay::lower

@@ -1,0 +1,112 @@
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "relay/db/connection.hpp"
+#include "relay/outbox/records.hpp"
+
+namespace relay::outbox {
+
+struct OutboxOptions {
+  std::string dsn;
+  // Sensor rows wait at most this long before they are written together.
+  std::chrono::milliseconds flush_period{50};
+  // Rows per table per transaction.
+  std::size_t batch_rows = 400;
+  // Memory bound while the database is away. Past it the OLDEST sensor rows (scans, then
+  // detections) are dropped, counted and logged: the newest data is what a robot needs, and
+  // history can tolerate a gap better than the host can tolerate unbounded memory.
+  std::size_t max_sensor_rows = 20000;
+  // Commands are bounded on their own and never displaced by sensor rows; a command older than
+  // its lease is worthless anyway, so past this bound the oldest commands go.
+  std::size_t max_commands = 1000;
+  // Also store every scan in the paper's per-point table laser_points.
+  bool paper_points = false;
+  db::BackoffPolicy reconnect{std::chrono::milliseconds(100), std::chrono::milliseconds(2000), 2.0,
+                              1};
+};
+
+struct OutboxCounters {
+  std::int64_t commands_written = 0;
+  std::int64_t scans_written = 0;
+  std::int64_t points_written = 0;
+  std::int64_t detections_written = 0;
+  std::int64_t duplicates_skipped = 0;  // rows already stored (a retry after a lost reply)
+  std::int64_t dropped_commands = 0;
+  std::int64_t dropped_scans = 0;
+  std::int64_t dropped_detections = 0;
+  std::int64_t rejected_rows = 0;  // refused by the server as data errors, logged
+  std::int64_t transactions = 0;
+  std::int64_t connection_failures = 0;
+  std::size_t queued = 0;
+};
+
+// The host's only path to the database. Producers (the laser and camera loops) push rows and
+// never wait; one writer thread batches them with COPY into staging tables and moves them into
+// the real tables with `ON CONFLICT DO NOTHING`, so a batch retried after a lost commit reply
+// stores nothing twice. Commands go first, in a transaction of their own, and wake the writer
+// at once: their latency is the robot's reaction time.
+class Outbox {
+ public:
+  explicit Outbox(OutboxOptions options);
+  ~Outbox();
+  Outbox(const Outbox&) = delete;
+  Outbox& operator=(const Outbox&) = delete;
+
+  void start();
+  // Stops accepting, writes what is queued for at most `drain`, then joins the writer.
+  void stop(std::chrono::milliseconds drain = std::chrono::milliseconds(3000));
+
+  // Non-blocking. False when the row displaced an older one because of the memory bound.
+  bool push(ScanRecord scan);
+  bool push(DetectionRecord detection);
+  bool push(CommandRecord command);
+
+  OutboxCounters counters() const;
+  bool connected() const { return connected_.load(); }
+
+ private:
+  struct Batch {
+    std::vector<CommandRecord> commands;
+    std::vector<ScanRecord> scans;
+    std::vector<DetectionRecord> detections;
+    std::uint64_t commands_upto = 0, scans_upto = 0, detections_upto = 0;
+  };
+  template <typename T>
+  struct Queued {
+    std::uint64_t id;
+    T record;
+  };
+
+  void run();
+  bool take(Batch& batch, bool commands_only);
+  void commit(const Batch& batch);
+  void write_commands(db::Connection& conn, const std::vector<CommandRecord>& rows);
+  void write_scans(db::Connection& conn, const std::vector<ScanRecord>& rows);
+  void write_detections(db::Connection& conn, const std::vector<DetectionRecord>& rows);
+  void forget(const Batch& batch);
+  bool ensure_connection();
+
+  OutboxOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Queued<CommandRecord>> commands_;
+  std::deque<Queued<ScanRecord>> scans_;
+  std::deque<Queued<DetectionRecord>> detections_;
+  std::uint64_t next_id_ = 1;
+  OutboxCounters counters_;
+  bool stopping_ = false;
+  std::chrono::steady_clock::time_point drain_deadline_{};
+  std::thread writer_;
+  std::optional<db::Connection> conn_;  // writer thread only
+  std::atomic<bool> connected_{false};
+};
+
+}  // namespace relay::outbox

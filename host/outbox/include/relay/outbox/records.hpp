@@ -1,0 +1,45 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "relay/shared/command.hpp"
+
+namespace relay::outbox {
+
+// One laser scan as laser_scans stores it (and, when configured, as the paper's per-point rows).
+struct ScanRecord {
+  std::int32_t robot_id = 0;
+  std::int64_t scan_seq = 0;
+  std::int32_t sensor_time_ms = 0;
+  TimePoint host_time{};
+  std::int32_t start_step = 0;
+  std::int32_t end_step = 0;
+  double angle_min_rad = 0.0;
+  double angle_step_rad = 0.0;
+  std::vector<std::int32_t> ranges_mm;
+  std::vector<std::int32_t> intensities;  // empty when the sensor sent none
+};
+
+// One perception result (a row of `detections`).
+struct DetectionRecord {
+  std::int32_t robot_id = 0;
+  std::int64_t frame_seq = 0;
+  std::string kind;  // target, moving, obstacle, grasp
+  std::int32_t idx = 0;
+  TimePoint time{};
+  std::optional<std::array<std::int32_t, 4>> box;  // x, y, w, h in pixels
+  std::vector<double> corners;                     // x0, y0, ..., x3, y3
+  std::optional<double> score;
+  std::optional<std::int32_t> inliers;
+};
+
+// One command row; seq is allocated by the writer before it enters the outbox.
+struct CommandRecord {
+  Command command;
+};
+
+}  // namespace relay::outbox
