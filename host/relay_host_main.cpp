@@ -1,0 +1,190 @@
+// relay-host: the host computer. Laser scans and camera frames in; command rows and sensor rows
+// out, through the outbox, into PostgreSQL.
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "relay/cli/cli.hpp"
+#include "relay/db/dsn.hpp"
+#include "relay/host/host_config.hpp"
+#include "relay/host/host_daemon.hpp"
+#include "relay/perception/perception_bench.hpp"
+
+namespace {
+
+using namespace relay;
+
+constexpr const char* kUsage =
+    "usage: relay-host COMMAND [options]\n"
+    "  run                 the host daemon: laser + decisions -> command and sensor rows\n"
+    "  bench perception    detect/describe/match timings, matching accuracy, pipeline fps\n";
+
+std::int64_t max_seq(db::Connection& conn, const char* table, std::int32_t robot) {
+  const std::string column = std::string(table) == "commands" ? "seq" : "scan_seq";
+  return conn
+      .exec("SELECT coalesce(max(" + column + "), 0) FROM " + table + " WHERE robot_id = $1",
+            db::Params().add(robot))
+      .int64(0, 0);
+}
+
+int run_daemon(const std::vector<std::string>& args) {
+  namespace po = cli::po;
+  po::options_description options("relay-host run [options]");
+  options.add_options()("config", po::value<std::string>(), "JSON configuration file")(
+      "db", po::value<std::string>(), "libpq DSN (default $RELAY_DB, then the embedded cluster)")(
+      "robot-id", po::value<int>(), "robot id (overrides the config)")(
+      "laser", po::value<std::string>(), "laser address HOST:PORT (overrides the config)")(
+      "policy", po::value<std::string>(), "paper or corridor (overrides the config)")(
+      "duration-s", po::value<double>(), "stop after this many seconds")(
+      "summary-json", po::value<std::string>(), "write the final counters as JSON here");
+  cli::add_common_options(options);
+  const po::variables_map vm = cli::parse(options, args);
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return cli::kExitOk;
+  }
+  cli::apply_log_level(vm);
+  host::HostConfig config = vm.count("config")
+                                ? host::load_host_config(vm["config"].as<std::string>())
+                                : host::HostConfig{};
+  if (vm.count("db")) config.db = vm["db"].as<std::string>();
+  if (vm.count("robot-id")) config.daemon.robot_id = vm["robot-id"].as<int>();
+  if (vm.count("laser")) {
+    const std::string laser = vm["laser"].as<std::string>();
+    const auto colon = laser.rfind(':');
+    int port = 0;
+    try {
+      port = colon == std::string::npos ? 0 : std::stoi(laser.substr(colon + 1));
+    } catch (const std::exception&) {
+      port = 0;
+    }
+    if (colon == std::string::npos || port < 1 || port > 65535) {
+      throw cli::UsageError("--laser: \"" + laser + "\" is not HOST:PORT");
+    }
+    config.daemon.laser.address = laser.substr(0, colon);
+    config.daemon.laser.port = static_cast<std::uint16_t>(port);
+  }
+  if (vm.count("policy")) {
+    const std::string p = vm["policy"].as<std::string>();
+    if (p == "paper") {
+      config.daemon.policy = decision::PolicyKind::kPaper;
+    } else if (p == "corridor") {
+      config.daemon.policy = decision::PolicyKind::kCorridor;
+    } else {
+      throw cli::UsageError("--policy: \"" + p + "\" is not paper or corridor");
+    }
+  }
+  if (!config.camera.source.empty()) {
+    throw cli::UsageError(
+        "config key \"camera.source\": the camera is not wired into relay-host "
+        "run yet; leave it empty");
+  }
+  config.daemon.commands.robot_id = config.daemon.robot_id;
+  config.outbox.dsn = db::resolve_dsn(config.db);
+
+  {
+    // The sequences continue from what is stored, so a restarted host never reuses a seq.
+    db::Connection conn = db::connect_with_retry(
+        config.outbox.dsn,
+        {std::chrono::milliseconds(200), std::chrono::milliseconds(2000), 2.0, 15},
+        [](int attempt, const std::string& error) {
+          spdlog::warn("database not reachable yet (attempt {}): {}", attempt, error);
+        });
+    config.daemon.last_command_seq = max_seq(conn, "commands", config.daemon.robot_id);
+    config.daemon.last_scan_seq = max_seq(conn, "laser_scans", config.daemon.robot_id);
+  }
+
+  outbox::Outbox outbox(config.outbox);
+  outbox.start();
+  boost::asio::io_context io;
+  host::HostDaemon daemon(io, config.daemon, outbox);
+  daemon.start();
+  spdlog::info("robot {}: laser {}:{}, policy {}, command seq from {}", config.daemon.robot_id,
+               config.daemon.laser.address, config.daemon.laser.port,
+               config.daemon.policy == decision::PolicyKind::kPaper ? "paper" : "corridor",
+               config.daemon.last_command_seq + 1);
+
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  boost::asio::steady_timer duration(io);
+  boost::asio::steady_timer progress(io);
+  auto shutdown = [&] {
+    daemon.stop();
+    progress.cancel();
+    io.stop();
+  };
+  signals.async_wait([&](const boost::system::error_code& ec, int) {
+    if (!ec) shutdown();
+  });
+  if (vm.count("duration-s")) {
+    duration.expires_after(std::chrono::milliseconds(
+        static_cast<long>(std::max(0.0, vm["duration-s"].as<double>()) * 1000)));
+    duration.async_wait([&](const boost::system::error_code& ec) {
+      if (!ec) shutdown();
+    });
+  }
+  std::function<void()> report = [&] {
+    progress.expires_after(std::chrono::seconds(5));
+    progress.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      const auto c = outbox.counters();
+      spdlog::info("scans {}, commands {}, stored scans {}, queued {}", daemon.counters().scans,
+                   daemon.commands().issued(), c.scans_written, c.queued);
+      report();
+    });
+  };
+  report();
+  io.run();
+  outbox.stop(std::chrono::milliseconds(5000));
+
+  const outbox::OutboxCounters oc = outbox.counters();
+  nlohmann::json summary = {
+      {"scans", daemon.counters().scans},
+      {"laser_errors", daemon.counters().laser_errors},
+      {"commands_issued", daemon.commands().issued()},
+      {"commands_by_rule", daemon.commands().by_rule()},
+      {"outbox",
+       {{"commands_written", oc.commands_written},
+        {"scans_written", oc.scans_written},
+        {"points_written", oc.points_written},
+        {"detections_written", oc.detections_written},
+        {"dropped_scans", oc.dropped_scans},
+        {"dropped_commands", oc.dropped_commands},
+        {"rejected_rows", oc.rejected_rows},
+        {"not_written", oc.queued}}},
+  };
+  std::cout << "relay-host: " << summary.dump() << "\n";
+  if (vm.count("summary-json"))
+    std::ofstream(vm["summary-json"].as<std::string>()) << summary.dump(2);
+  return cli::kExitOk;
+}
+
+int dispatch(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) throw cli::UsageError("no command given (relay-host --help)");
+  if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return cli::kExitOk;
+  }
+  if (args[0] == "run") return run_daemon({args.begin() + 1, args.end()});
+  if (args[0] == "bench") {
+    if (args.size() < 2 || args[1] != "perception") {
+      throw cli::UsageError("bench: the benchmark is \"bench perception\"");
+    }
+    // The perception benchmark parses its own flags; hand it argv without "bench".
+    std::vector<char*> rest = {argv[0]};
+    for (int i = 3; i < argc; ++i) rest.push_back(argv[i]);
+    return perception::run_perception_bench(static_cast<int>(rest.size()), rest.data());
+  }
+  throw cli::UsageError("unknown command \"" + args[0] + "\" (relay-host --help)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return relay::cli::run_main("relay-host", [&] { return dispatch(argc, argv); });
+}

@@ -1,0 +1,57 @@
+#include "relay/host/host_daemon.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "relay/shared/time_text.hpp"
+
+namespace relay::host {
+
+HostDaemon::HostDaemon(boost::asio::io_context& io, HostDaemonOptions options,
+                       outbox::Outbox& outbox)
+    : options_(std::move(options)),
+      outbox_(outbox),
+      laser_(io, options_.laser),
+      policy_(decision::make_avoidance_policy(options_.policy, options_.platform)),
+      writer_(outbox, options_.commands, options_.last_command_seq),
+      scan_seq_(options_.last_scan_seq) {}
+
+void HostDaemon::start() {
+  laser_.start_streaming([this](const laser::LaserScan& scan) { on_scan(scan); },
+                         [this](const laser::LaserError& error) {
+                           ++counters_.laser_errors;
+                           spdlog::warn("laser: {}", error.message);
+                         });
+}
+
+void HostDaemon::stop() {
+  laser_.stop();
+}
+
+void HostDaemon::on_scan(const laser::LaserScan& scan) {
+  ++counters_.scans;
+  const TimePoint host_time =
+      std::chrono::time_point_cast<std::chrono::microseconds>(scan.host_time);
+
+  decision::RangeScan range{scan.angle_min_rad, scan.angle_increment_rad, scan.ranges_mm, 20,
+                            scan.max_range_mm};
+  decision::Decision d = policy_->decide(range);
+  if (filter_) d = filter_(d);
+  ++counters_.decisions;
+  writer_.offer(d, now_us());
+
+  // The scan is stored after the command is queued: the command is what the robot waits for.
+  outbox::ScanRecord record;
+  record.robot_id = options_.robot_id;
+  record.scan_seq = ++scan_seq_;
+  record.sensor_time_ms = static_cast<std::int32_t>(scan.sensor_timestamp_ms);
+  record.host_time = host_time;
+  record.start_step = scan.start_step;
+  record.end_step = scan.start_step + static_cast<int>(scan.ranges_mm.size()) - 1;
+  record.angle_min_rad = scan.angle_min_rad;
+  record.angle_step_rad = scan.angle_increment_rad;
+  record.ranges_mm.assign(scan.ranges_mm.begin(), scan.ranges_mm.end());
+  record.intensities.assign(scan.intensities.begin(), scan.intensities.end());
+  outbox_.push(std::move(record));
+}
+
+}  // namespace relay::host
