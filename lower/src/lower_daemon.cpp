@@ -157,8 +157,9 @@ void LowerDaemon::poll() {
                   fetched.db_now);
       flush_acks();
     }
-    // Notifications that arrived during the query are answered by this very poll.
-    while (conn_->next_notification()) ++counters_.notifications;
+    // A notification that arrived while this poll ran may announce a commit the fetch did not
+    // see yet: drain_notifications() polls again for it rather than dropping it.
+    drain_notifications();
   } catch (const db::ConnectionError& e) {
     drop_connection(e.what());
   } catch (const db::DbError& e) {

@@ -255,6 +255,25 @@ TEST_F(SlcanTransportTest, SendsFramesInQueueOrder) {
   EXPECT_TRUE(errors_.empty());
 }
 
+TEST_F(SlcanTransportTest, CloseStillSendsTheQueuedFramesBeforeClosingTheChannel) {
+  // A shutdown queues zero velocities and closes at once: none of them may be lost.
+  ScriptedAdapter adapter;
+  SlcanTransport transport(io_, adapter.device());
+  open(transport);
+  const std::vector<CanFrame> sent = {frame(0x201, 0x00), frame(0x202, 0x00), frame(0x203, 0x00),
+                                      frame(0x204, 0x00)};
+  for (const auto& f : sent) transport.send(f);
+  transport.close();
+  const auto limit = std::chrono::steady_clock::now() + 10s;
+  while (adapter.line_count() < 4 + sent.size() + 1 && std::chrono::steady_clock::now() < limit) {
+    std::this_thread::sleep_for(1ms);
+  }
+  const auto lines = adapter.lines();
+  ASSERT_EQ(lines.size(), 4 + sent.size() + 1);
+  for (std::size_t i = 0; i < sent.size(); ++i) EXPECT_EQ(lines[4 + i], line_of(sent[i]));
+  EXPECT_EQ(lines.back(), "C");
+}
+
 TEST_F(SlcanTransportTest, DeliversReceivedFramesWithAndWithoutTimestamps) {
   ScriptedAdapter adapter;
   SlcanTransport transport(io_, adapter.device());

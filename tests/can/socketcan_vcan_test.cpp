@@ -101,6 +101,24 @@ TEST_F(SocketCanVcanTest, FramesCrossTheKernelUnchangedAndInOrder) {
   EXPECT_TRUE(errors_.empty());
 }
 
+TEST_F(SocketCanVcanTest, CloseStillSendsTheQueuedFrames) {
+  // A shutdown queues zero velocities and closes at once: none of them may be lost.
+  SocketCanTransport sender(io_, kInterface);
+  SocketCanTransport receiver(io_, kInterface);
+  std::vector<CanFrame> at_sender;
+  std::vector<CanFrame> at_receiver;
+  open(sender, at_sender);
+  open(receiver, at_receiver);
+  const std::vector<CanFrame> sent = {
+      data_frame(0x201, {0x00, 0x00}), data_frame(0x202, {0x00, 0x00}),
+      data_frame(0x203, {0x00, 0x00}), data_frame(0x204, {0x00, 0x00})};
+  for (const auto& frame : sent) sender.send(frame);
+  sender.close();
+  ASSERT_TRUE(run_until([&] { return at_receiver.size() == sent.size(); }))
+      << at_receiver.size() << " of " << sent.size() << " frames arrived";
+  EXPECT_EQ(at_receiver, sent);
+}
+
 TEST_F(SocketCanVcanTest, MissingInterfaceHasItsOwnMessage) {
   SocketCanTransport transport(io_, "vcan9");
   std::vector<CanFrame> received;

@@ -159,9 +159,11 @@ void SlcanTransport::send(const CanFrame& frame) {
 
 void SlcanTransport::close() {
   if (!port_.is_open()) return;
+  bool cut_short = writing_;
+  if (!queue_.empty()) cut_short = !drain_blocking(Clock::now() + options_.reply_timeout);
   // Best effort: leave the adapter off the bus so it does not keep acknowledging frames. If a line
   // was cut short mid-write, '\r' first ends it as garbage rather than letting "C" complete it.
-  const std::string_view bye = writing_ ? std::string_view("\rC\r") : slcan::kCloseCommand;
+  const std::string_view bye = cut_short ? std::string_view("\rC\r") : slcan::kCloseCommand;
   [[maybe_unused]] const ssize_t ignored_result =
       ::write(port_.native_handle(), bye.data(), bye.size());
   boost::system::error_code ignored;
@@ -172,6 +174,54 @@ void SlcanTransport::close() {
   awaiting_reply_ = false;
   splitter_.reset();
   spdlog::info("{}: closed", name());
+}
+
+// Frames that send() accepted still go out on close: the last frames before a shutdown are
+// typically zero velocities, and dropping them would leave motors turning. The lines go back to
+// back and their replies are awaited (so "C" cannot close the channel under them), all within
+// one deadline so that a dead adapter cannot hold up the close. Received frames are dropped.
+bool SlcanTransport::drain_blocking(Clock::time_point deadline) {
+  const int fd = port_.native_handle();
+  // asio writes speculatively, so an in-flight line whose handler has not run yet is complete.
+  std::string out;
+  for (const std::string& line : queue_) out += line;
+  std::size_t expected_replies = queue_.size() + (awaiting_reply_ ? 1 : 0);
+  const std::size_t queued = queue_.size();
+  queue_.clear();
+
+  std::size_t written = 0;
+  while (written < out.size()) {
+    ::pollfd pfd{fd, POLLOUT, 0};
+    if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0) break;
+    const ssize_t n = ::write(fd, out.data() + written, out.size() - written);
+    if (n < 0 && errno != EAGAIN && errno != EINTR) break;
+    if (n > 0) written += static_cast<std::size_t>(n);
+  }
+  if (written < out.size()) {
+    spdlog::warn("{}: closing with {} of {} queued bytes unsent", name(), out.size() - written,
+                 out.size());
+    return false;
+  }
+  if (!options_.adapter_replies) return true;
+
+  char buffer[256];
+  while (expected_replies > 0) {
+    ::pollfd pfd{fd, POLLIN, 0};
+    if (::poll(&pfd, 1, remaining_ms(deadline)) <= 0) break;
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) break;
+    if (n < 0) continue;
+    for (const auto& line : splitter_.feed(std::string_view(buffer, static_cast<std::size_t>(n)))) {
+      const auto reply = slcan::parse_adapter_reply(line);
+      if (reply && reply.value.kind == slcan::AdapterReply::Kind::kFrame) continue;
+      if (expected_replies > 0) --expected_replies;
+    }
+  }
+  if (expected_replies > 0) {
+    spdlog::warn("{}: closing without the adapter's reply to {} of {} queued frame(s)", name(),
+                 expected_replies, queued);
+  }
+  return true;
 }
 
 void SlcanTransport::pump() {

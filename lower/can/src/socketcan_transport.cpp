@@ -3,6 +3,7 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <poll.h>
 #include <spdlog/spdlog.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -13,6 +14,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "relay/can/socketcan_frame.hpp"
@@ -115,10 +117,38 @@ void SocketCanTransport::send(const CanFrame& frame) {
 
 void SocketCanTransport::close() {
   if (!socket_.is_open()) return;
+  if (write_queue_.size() > (writing_ ? 1u : 0u)) flush_blocking(std::chrono::milliseconds(100));
   boost::system::error_code ignored;
   socket_.close(ignored);
   write_queue_.clear();
   writing_ = false;
+}
+
+// Frames that send() accepted still go out on close: the last frames before a shutdown are
+// typically zero velocities, and dropping them would leave motors turning.
+void SocketCanTransport::flush_blocking(std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  const int fd = socket_.native_handle();
+  // asio writes speculatively, so the in-flight frame whose handler has not run yet is sent.
+  std::size_t next = writing_ ? 1 : 0;
+  while (next < write_queue_.size() && std::chrono::steady_clock::now() < deadline) {
+    const ssize_t n = ::write(fd, &write_queue_[next], sizeof(::can_frame));
+    const int error = n < 0 ? errno : 0;
+    if (n == static_cast<ssize_t>(sizeof(::can_frame))) {
+      ++next;
+    } else if (error == ENOBUFS) {
+      // A full interface queue reports ENOBUFS while poll still says writable: wait a little.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    } else if (error == EAGAIN || error == EINTR) {
+      ::pollfd pfd{fd, POLLOUT, 0};
+      ::poll(&pfd, 1, 1);
+    } else {
+      break;
+    }
+  }
+  if (next < write_queue_.size()) {
+    spdlog::warn("{}: closing with {} queued frame(s) unsent", name(), write_queue_.size() - next);
+  }
 }
 
 void SocketCanTransport::start_read() {

@@ -49,12 +49,15 @@ class SlcanTransport final : public CanTransport {
   //   malformed line from the adapter (std::errc::bad_message); serial port read/write failure
   //   (the OS error; the transport closes itself).
   void send(const CanFrame& frame) override;
-  // Sends C (best effort, not awaited) and closes the port; queued frames are discarded.
+  // Sends the frames still queued and awaits their replies (at most reply_timeout in all, so a
+  // dead adapter cannot hold it up), sends C (best effort, not awaited) and closes the port.
   void close() override;
   std::string name() const override;
 
  private:
   void command_blocking(std::string_view command, bool error_is_fatal);
+  // Writes the queue and awaits its replies; false when a line may have been cut short.
+  bool drain_blocking(std::chrono::steady_clock::time_point deadline);
   void pump();
   void start_read();
   void handle_line(const slcan::Line& line);

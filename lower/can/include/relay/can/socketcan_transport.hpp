@@ -4,6 +4,7 @@
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/posix/stream_descriptor.hpp>
+#include <chrono>
 #include <deque>
 #include <memory>
 #include <string>
@@ -26,12 +27,15 @@ class SocketCanTransport final : public CanTransport {
   // (EAFNOSUPPORT), the interface does not exist, or bind fails.
   void open(FrameHandler on_frame, ErrorHandler on_error) override;
   void send(const CanFrame& frame) override;
+  // Hands the frames still queued to the kernel (for at most 100 ms, so a bus where nothing
+  // leaves cannot hold it up), then closes the socket.
   void close() override;
   std::string name() const override { return "socketcan:" + interface_name_; }
 
  private:
   void start_read();
   void start_write();
+  void flush_blocking(std::chrono::milliseconds limit);
   // A per-frame problem: reported, reception goes on.
   void report(const std::error_code& ec, const std::string& what);
   // A device problem: reported, the transport closes itself.

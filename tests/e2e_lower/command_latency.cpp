@@ -1,0 +1,118 @@
+#include "command_latency.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+#include <thread>
+
+#include "relay/db/transaction.hpp"
+#include "relay/shared/command.hpp"
+
+namespace relay::e2e {
+
+namespace {
+
+constexpr std::string_view kInsertSql =
+    "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps, rule) "
+    "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5, 'latency probe')";
+
+double micros_to_ms(std::int64_t us) {
+  return static_cast<double>(us) / 1000.0;
+}
+
+std::int64_t now_epoch_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+
+bool acked(db::Connection& conn, std::int32_t robot, std::int64_t seq) {
+  // Unnamed statements: the caller's connection may run this function more than once.
+  return conn.exec("SELECT 1 FROM command_acks WHERE robot_id = $1 AND seq = $2",
+                   db::Params().add(robot).add(seq))
+             .rows() > 0;
+}
+
+}  // namespace
+
+std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
+                                                          const CommandLatencyOptions& o) {
+  if (o.count < 1) throw std::invalid_argument("measure_command_latency: count must be >= 1");
+
+  std::map<std::int64_t, std::int64_t> commit_us;
+  for (int i = 0; i < o.count; ++i) {
+    const std::int64_t seq = o.first_seq + i;
+    const auto started = std::chrono::steady_clock::now();
+    {
+      db::Transaction tx(conn);
+      db::Params p;
+      p.add(o.robot_id).add(seq).add(static_cast<std::int64_t>(o.ttl.count()));
+      p.add(i % 2 == 0 ? "forward" : "backward").add(o.speed_mps);
+      conn.exec(kInsertSql, p);
+      tx.commit();
+    }
+    commit_us[seq] = now_epoch_us();
+    std::this_thread::sleep_until(started + o.period);
+    const auto deadline = std::chrono::steady_clock::now() + o.ack_timeout;
+    while (!acked(conn, o.robot_id, seq) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  db::Result r = conn.exec(
+      "SELECT seq, coalesce(status, ''), "
+      "(extract(epoch FROM received_at) * 1000000)::bigint, "
+      "(extract(epoch FROM executed_at) * 1000000)::bigint, execute_latency_ms "
+      "FROM command_latency WHERE robot_id = $1 AND seq BETWEEN $2 AND $3 ORDER BY seq",
+      db::Params().add(o.robot_id).add(o.first_seq).add(o.first_seq + o.count - 1));
+  std::vector<CommandLatencySample> samples;
+  for (int i = 0; i < r.rows(); ++i) {
+    CommandLatencySample s;
+    s.seq = r.int64(i, 0);
+    s.status = std::string(r.text(i, 1));
+    const std::int64_t commit = commit_us.at(s.seq);
+    if (!r.is_null(i, 2)) s.commit_to_received_ms = micros_to_ms(r.int64(i, 2) - commit);
+    if (!r.is_null(i, 3)) s.commit_to_executed_ms = micros_to_ms(r.int64(i, 3) - commit);
+    if (!r.is_null(i, 4)) s.issued_to_executed_ms = r.float64(i, 4);
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(std::clamp(p, 0.0, 100.0) / 100.0 * values.size());
+  const std::size_t index = rank < 1.0 ? 0 : static_cast<std::size_t>(rank) - 1;
+  return values[std::min(index, values.size() - 1)];
+}
+
+std::string summarize_latency(const std::vector<CommandLatencySample>& samples) {
+  std::vector<double> received;
+  std::vector<double> executed;
+  std::vector<double> issued;
+  for (const CommandLatencySample& s : samples) {
+    if (s.status.empty()) continue;
+    received.push_back(s.commit_to_received_ms);
+    if (s.commit_to_executed_ms) executed.push_back(*s.commit_to_executed_ms);
+    if (s.issued_to_executed_ms) issued.push_back(*s.issued_to_executed_ms);
+  }
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2);
+  auto line = [&out](const char* name, const std::vector<double>& v) {
+    out << name << " p50 " << percentile(v, 50) << " ms p99 " << percentile(v, 99) << " ms max "
+        << percentile(v, 100) << " ms (n=" << v.size() << ")";
+  };
+  line("commit->executed", executed);
+  out << "; ";
+  line("commit->received", received);
+  out << "; ";
+  line("issued->executed (command_latency view)", issued);
+  return out.str();
+}
+
+}  // namespace relay::e2e

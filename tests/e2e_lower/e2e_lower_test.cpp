@@ -1,0 +1,388 @@
+// relay-lower end to end: command rows in PostgreSQL, the real daemon, CANopen over an SLCAN
+// adapter emulated by relay-sim-drive on a pseudo-terminal, and motor feedback back in the
+// database. Deadlines below are safety nets for a loaded machine, never assertions on speed.
+#include <gtest/gtest.h>
+#include <linux/can.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+#include <vector>
+
+#include "command_latency.hpp"
+#include "lower_rig.hpp"
+#include "relay/db/transaction.hpp"
+#include "relay/mecanum/mecanum_kinematics.hpp"
+#include "relay/shared/movement_mode.hpp"
+#include "test_database.hpp"
+
+namespace relay::e2e {
+namespace {
+
+using std::chrono::milliseconds;
+
+constexpr std::int32_t kRobot = 1;
+constexpr milliseconds kAckLimit{5000};
+constexpr milliseconds kWheelLimit{8000};
+constexpr milliseconds kFaultLimit{12000};
+
+// Table 1 of the mobile-robot paper, motors 1..4 (the specification these tests check against).
+constexpr std::array<int, 4> kLeftSigns{+1, -1, -1, +1};
+constexpr std::array<int, 4> kClockwiseSigns{+1, -1, +1, -1};
+constexpr std::array<int, 4> kForwardSigns{+1, +1, +1, +1};
+constexpr std::array<double, 4> kStopped{0.0, 0.0, 0.0, 0.0};
+constexpr double kStoppedToleranceRpm = 1.0;
+
+std::array<double, 4> mode_rpm(MovementMode mode, double speed_mps) {
+  const auto result = mecanum::MecanumKinematics{}.motor_rpm_for_mode(mode, speed_mps);
+  if (!result) throw std::invalid_argument("no wheel speeds for that mode and speed");
+  return result->speeds.motor_rpm;
+}
+
+// The drives ramp to a target and report it as an integer, so "reached" allows rounding.
+double tolerance_for(const std::array<double, 4>& rpm) {
+  double largest = 0.0;
+  for (double v : rpm) largest = std::max(largest, std::fabs(v));
+  return std::max(2.0, 0.01 * largest);
+}
+
+int sign_of(double v, double dead_band) {
+  return v > dead_band ? 1 : (v < -dead_band ? -1 : 0);
+}
+
+std::array<int, 4> observed_signs(const WheelState& state, double dead_band) {
+  std::array<int, 4> signs{};
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    signs[i] = state[i] ? sign_of(state[i]->velocity_rpm, dead_band) : 0;
+  }
+  return signs;
+}
+
+struct FaultRow {
+  int wheel = 0;
+  int fault_code = 0;
+  std::string fault_text;
+  std::int64_t time_us = 0;
+};
+
+std::optional<FaultRow> wait_for_fault_row(db::Connection& conn, milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (true) {
+    db::Result r = conn.exec(
+        "SELECT wheel, fault_code, coalesce(fault_text, ''), "
+        "(extract(epoch FROM \"time\") * 1000000)::bigint FROM motor_feedback "
+        "WHERE robot_id = $1 AND fault_code IS NOT NULL ORDER BY \"time\" LIMIT 1",
+        db::Params().add(kRobot));
+    if (r.rows() > 0) {
+      return FaultRow{static_cast<int>(r.int64(0, 0)), static_cast<int>(r.int64(0, 1)),
+                      std::string(r.text(0, 2)), r.int64(0, 3)};
+    }
+    if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+}
+
+std::int64_t expires_at_us(db::Connection& conn, std::int64_t seq) {
+  return conn
+      .exec(
+          "SELECT (extract(epoch FROM expires_at) * 1000000)::bigint FROM commands "
+          "WHERE robot_id = $1 AND seq = $2",
+          db::Params().add(kRobot).add(seq))
+      .int64(0, 0);
+}
+
+std::int64_t count_rows(db::Connection& conn, const std::string& table) {
+  // The table name is one of ours, never input.
+  return conn
+      .exec("SELECT count(*) FROM " + table + " WHERE robot_id = $1", db::Params().add(kRobot))
+      .int64(0, 0);
+}
+
+class LowerEndToEnd : public ::testing::Test {
+ protected:
+  // Expects `seq` to be acked executed and the wheels to reach the mode's Table 1 speeds.
+  void expect_mode_reached(std::int64_t seq, MovementMode mode, double speed_mps,
+                           const std::array<int, 4>& table1_signs) {
+    const TimePoint since = now();
+    insert_mode_command(conn_, kRobot, seq, to_string(mode), speed_mps, milliseconds(3000));
+    const auto ack = wait_for_ack(conn_, kRobot, seq, kAckLimit);
+    ASSERT_TRUE(ack) << "no ack for seq " << seq << "\n" << rig_.lower()->output();
+    EXPECT_EQ(ack->status, "executed") << ack->reason;
+
+    const std::array<double, 4> expected = mode_rpm(mode, speed_mps);
+    const double tolerance = tolerance_for(expected);
+    const WheelWait wait = wait_for_wheels(conn_, kRobot, expected, tolerance, since, kWheelLimit);
+    EXPECT_TRUE(wait.reached) << to_string(mode) << " at " << speed_mps << " m/s: expected "
+                              << expected[0] << ", " << expected[1] << ", " << expected[2] << ", "
+                              << expected[3] << " rpm; last feedback " << wait.describe();
+    EXPECT_EQ(observed_signs(wait.last, tolerance), table1_signs) << wait.describe();
+  }
+
+  testing::TestDatabase database_;
+  db::Connection conn_ = database_.connect();
+  LowerRig rig_{database_.dsn(), kRobot};
+};
+
+TEST_F(LowerEndToEnd, ModeCommandsDriveAllFourWheelsWithTable1Signs) {
+  rig_.start_simulator();
+  rig_.start_lower();
+
+  expect_mode_reached(1, MovementMode::kLeft, 0.2, kLeftSigns);
+  expect_mode_reached(2, MovementMode::kClockwise, 0.2, kClockwiseSigns);
+
+  const TimePoint since = now();
+  insert_mode_command(conn_, kRobot, 3, "stop", std::nullopt, milliseconds(3000));
+  const auto ack = wait_for_ack(conn_, kRobot, 3, kAckLimit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->status, "executed") << ack->reason;
+  const WheelWait stopped =
+      wait_for_wheels(conn_, kRobot, kStopped, kStoppedToleranceRpm, since, kWheelLimit);
+  EXPECT_TRUE(stopped.reached) << stopped.describe();
+
+  EXPECT_EQ(rig_.stop_lower(), 0) << rig_.lower()->output();
+  EXPECT_NE(rig_.lower()->output().find("executed 3,"), std::string::npos)
+      << rig_.lower()->output();
+}
+
+TEST_F(LowerEndToEnd, EveryRowOfOneTransactionIsAckedExactlyOnce) {
+  rig_.start_simulator();
+  rig_.start_lower();
+
+  const TimePoint since = now();
+  {
+    db::Transaction tx(conn_);
+    insert_mode_command(conn_, kRobot, 1, "forward", 0.1, milliseconds(3000));
+    insert_mode_command(conn_, kRobot, 2, "sideways", 0.1, milliseconds(3000));
+    // Valid in itself but already over when the robot reads it.
+    conn_.exec(
+        "INSERT INTO commands (robot_id, seq, issued_at, expires_at, kind, mode, speed_mps) "
+        "VALUES ($1, $2, clock_timestamp() - interval '2 s', clock_timestamp() - interval '1 s', "
+        "'mode', $3, $4)",
+        db::Params().add(kRobot).add(std::int64_t{3}).add("left").add(0.1));
+    insert_mode_command(conn_, kRobot, 4, "right", 0.15, milliseconds(3000));
+    insert_mode_command(conn_, kRobot, 5, "forward", 5.0, milliseconds(3000));
+    // A twist without wz: a missing component must not be read as zero.
+    conn_.exec(
+        "INSERT INTO commands (robot_id, seq, expires_at, kind, vx_mps, vy_mps) "
+        "VALUES ($1, $2, clock_timestamp() + interval '3 s', 'twist', $3, $4)",
+        db::Params().add(kRobot).add(std::int64_t{6}).add(0.1).add(0.0));
+    conn_.exec(
+        "INSERT INTO commands (robot_id, seq, expires_at, kind) "
+        "VALUES ($1, $2, clock_timestamp() + interval '3 s', $3)",
+        db::Params().add(kRobot).add(std::int64_t{7}).add("jump"));
+    tx.commit();
+  }
+
+  struct Expected {
+    std::int64_t seq;
+    const char* status;
+    const char* reason_part;
+  };
+  const std::vector<Expected> expected{
+      {1, "superseded", "seq 4"}, {2, "rejected", "sideways"},
+      {3, "expired", "expired"},  {4, "executed", ""},
+      {5, "rejected", "exceeds"}, {6, "rejected", "not a finite number"},
+      {7, "rejected", "jump"},
+  };
+  ASSERT_TRUE(wait_for_ack(conn_, kRobot, 7, kAckLimit)) << rig_.lower()->output();
+  for (const Expected& e : expected) {
+    const auto ack = ack_of(conn_, kRobot, e.seq);
+    ASSERT_TRUE(ack) << "seq " << e.seq << " has no ack";
+    EXPECT_EQ(ack->status, e.status) << "seq " << e.seq << ": " << ack->reason;
+    EXPECT_NE(ack->reason.find(e.reason_part), std::string::npos)
+        << "seq " << e.seq << " reason: " << ack->reason;
+  }
+  EXPECT_EQ(count_rows(conn_, "command_acks"), count_rows(conn_, "commands"));
+
+  // The newest valid row is the one that drives.
+  const std::array<double, 4> right = mode_rpm(MovementMode::kRight, 0.15);
+  const WheelWait wait =
+      wait_for_wheels(conn_, kRobot, right, tolerance_for(right), since, kWheelLimit);
+  EXPECT_TRUE(wait.reached) << wait.describe();
+
+  EXPECT_EQ(rig_.stop_lower(), 0);
+  const std::string out = rig_.lower()->output();
+  EXPECT_NE(out.find("executed 1, rejected 4, superseded 1, expired 1"), std::string::npos) << out;
+}
+
+// Drives forward, lets the simulator break one drive, and checks what the robot made of it.
+class DriveFaultEndToEnd : public LowerEndToEnd {
+ protected:
+  void run_fault_scenario(const std::vector<std::string>& simulator_fault, int faulty_wheel,
+                          std::optional<int> expected_fault_code, const std::string& cause) {
+    rig_.start_simulator(simulator_fault);
+    rig_.start_lower();
+
+    const TimePoint since = now();
+    // A long lease, so a stop before it ends comes from the fault, not from the lease.
+    insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9500));
+    const auto ack = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+    ASSERT_TRUE(ack) << rig_.lower()->output();
+    ASSERT_EQ(ack->status, "executed") << ack->reason;
+    const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
+    const WheelWait moving =
+        wait_for_wheels(conn_, kRobot, forward, tolerance_for(forward), since, kWheelLimit);
+    ASSERT_TRUE(moving.reached) << "wheels never reached speed before the fault: "
+                                << moving.describe();
+    EXPECT_EQ(observed_signs(moving.last, 1.0), kForwardSigns);
+
+    const auto fault = wait_for_fault_row(conn_, kFaultLimit);
+    ASSERT_TRUE(fault) << "no fault in motor_feedback\n" << rig_.lower()->output();
+    EXPECT_EQ(fault->wheel, faulty_wheel);
+    EXPECT_FALSE(fault->fault_text.empty());
+    if (expected_fault_code) {
+      EXPECT_EQ(fault->fault_code, *expected_fault_code);
+    }
+    EXPECT_NE(fault->fault_code, 0);
+
+    std::vector<int> observable{1, 2, 3, 4};
+    // A silent drive sends no feedback at all, so only the others can be seen to stop.
+    if (!expected_fault_code) std::erase(observable, faulty_wheel);
+    const TimePoint after_fault{std::chrono::microseconds(fault->time_us)};
+    const WheelWait stopped = wait_for_wheels(conn_, kRobot, kStopped, kStoppedToleranceRpm,
+                                              after_fault, kWheelLimit, observable);
+    EXPECT_TRUE(stopped.reached) << stopped.describe();
+    for (int wheel : observable) {
+      const auto& f = stopped.last[static_cast<std::size_t>(wheel - 1)];
+      ASSERT_TRUE(f);
+      EXPECT_LT(f->time.time_since_epoch().count(), expires_at_us(conn_, 1))
+          << "wheel " << wheel << " stopped only when the lease ended";
+    }
+
+    insert_mode_command(conn_, kRobot, 2, "forward", 0.2, milliseconds(3000));
+    const auto later = wait_for_ack(conn_, kRobot, 2, kAckLimit);
+    ASSERT_TRUE(later);
+    std::cout << "[ fault    ] wheel " << fault->wheel << " code 0x" << std::hex
+              << fault->fault_code << std::dec << " \"" << fault->fault_text << "\"; next command "
+              << later->status << ": " << later->reason << std::endl;
+    EXPECT_EQ(later->status, "rejected");
+    EXPECT_NE(later->reason.find("drive " + std::to_string(faulty_wheel)), std::string::npos)
+        << later->reason;
+    EXPECT_NE(later->reason.find(cause), std::string::npos) << later->reason;
+    EXPECT_NE(fault->fault_text.find(cause), std::string::npos) << fault->fault_text;
+  }
+};
+
+TEST_F(DriveFaultEndToEnd, EmcyOnOneDriveStopsAllWheelsAndRejectsLaterCommands) {
+  run_fault_scenario({"--fault-emcy", "2:0x2310@4"}, 2, 0x2310, "0x2310");
+}
+
+TEST_F(DriveFaultEndToEnd, SilentDriveHeartbeatTimeoutStopsTheOthersAndRejects) {
+  run_fault_scenario({"--silent", "3@4"}, 3, std::nullopt, "heartbeat");
+}
+
+TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
+  rig_.start_simulator();
+  rig_.start_lower();
+  // Still within its lease when relay-lower comes back, so a replay would move the wheels.
+  insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9000));
+  const auto first = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->status, "executed") << first->reason;
+  const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
+  ASSERT_TRUE(
+      wait_for_wheels(conn_, kRobot, forward, tolerance_for(forward), now(), kWheelLimit).reached);
+
+  ASSERT_EQ(rig_.stop_lower(), 0) << rig_.lower()->output();
+  EXPECT_NE(rig_.lower()->output().find("executed 1,"), std::string::npos);
+
+  const TimePoint restarted = now();
+  rig_.start_lower();
+  EXPECT_NE(rig_.lower()->output().find("last handled seq 1"), std::string::npos)
+      << rig_.lower()->output();
+  // Several polls and feedback periods: long enough for a replay to show, if there were one.
+  std::this_thread::sleep_for(milliseconds(1000));
+  db::Result since_restart = conn_.exec(
+      "SELECT count(*), coalesce(max(abs(velocity_rpm)), 0) FROM motor_feedback "
+      "WHERE robot_id = $1 AND fault_code IS NULL AND \"time\" >= to_timestamp($2 / 1e6)",
+      db::Params().add(kRobot).add(restarted.time_since_epoch().count()));
+  EXPECT_GE(since_restart.int64(0, 0), 4) << "no feedback after the restart";
+  EXPECT_LE(since_restart.float64(0, 1), kStoppedToleranceRpm)
+      << "a wheel turned after the restart although no new command was given (a replay, or "
+         "the first run's zero velocities did not reach the drives on SIGTERM)";
+  EXPECT_EQ(count_rows(conn_, "command_acks"), 1);
+
+  expect_mode_reached(2, MovementMode::kLeft, 0.2, kLeftSigns);
+  EXPECT_EQ(rig_.stop_lower(), 0);
+  const std::string out = rig_.lower()->output();
+  EXPECT_NE(out.find("executed 1, rejected 0, superseded 0, expired 0"), std::string::npos) << out;
+}
+
+bool kernel_has_socketcan() {
+  const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) return false;
+  ::close(fd);
+  return true;
+}
+
+TEST(LowerCommandLine, SocketCanOnAKernelWithoutItExitsOneWithOneLine) {
+  if (kernel_has_socketcan()) GTEST_SKIP() << "this kernel has SocketCAN; see tests/vm";
+  // The bus is opened before the database is touched, so no database is needed (and this
+  // loopback port is never connected to).
+  ChildProcess lower({RELAY_LOWER_BINARY, "--can", "socketcan:can0", "--db",
+                      "host=127.0.0.1 port=1 dbname=unused connect_timeout=1"},
+                     std::filesystem::temp_directory_path() /
+                         ("relay_e2e_lower_socketcan_" + std::to_string(::getpid()) + ".log"));
+  const auto code = lower.wait(milliseconds(10000));
+  std::string out = lower.output();
+  std::filesystem::remove(lower.log_file());
+  ASSERT_TRUE(code) << "relay-lower kept running";
+  EXPECT_EQ(*code, 1) << out;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  EXPECT_EQ(out.find('\n'), std::string::npos) << "more than one line:\n" << out;
+  EXPECT_EQ(out.rfind("relay-lower: error: ", 0), 0u) << out;
+  EXPECT_NE(out.find("no SocketCAN support"), std::string::npos) << out;
+  EXPECT_NE(out.find("SLCAN"), std::string::npos) << out;
+  EXPECT_NE(out.find("--can slcan:"), std::string::npos) << out;
+}
+
+TEST(LowerCommandLine, BadFlagsExitTwoWithOneLine) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  const std::vector<std::vector<std::string>> cases{
+      {"--no-such-flag"},    {"--can", "carrier-pigeon:0"}, {"--poll-ms", "0"},
+      {"--robot-id", "one"}, {"--log-level", "loud"},
+  };
+  int index = 0;
+  for (const auto& flags : cases) {
+    std::vector<std::string> argv{RELAY_LOWER_BINARY};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    ChildProcess lower(argv, dir / ("relay_e2e_lower_flags_" + std::to_string(::getpid()) + "_" +
+                                    std::to_string(index++) + ".log"));
+    const auto code = lower.wait(milliseconds(10000));
+    std::string out = lower.output();
+    std::filesystem::remove(lower.log_file());
+    ASSERT_TRUE(code) << lower.command_line();
+    EXPECT_EQ(*code, 2) << lower.command_line() << "\n" << out;
+    while (!out.empty() && out.back() == '\n') out.pop_back();
+    EXPECT_EQ(out.rfind("relay-lower: error: ", 0), 0u) << out;
+    EXPECT_EQ(out.find('\n'), std::string::npos) << lower.command_line() << "\n" << out;
+  }
+}
+
+TEST_F(LowerEndToEnd, CommitToCanLatencyWithAndWithoutNotify) {
+  rig_.start_simulator();
+  CommandLatencyOptions options;
+  options.robot_id = kRobot;
+  options.count = 50;
+  options.period = milliseconds(150);
+  for (const bool notify : {true, false}) {
+    rig_.start_lower(notify ? std::vector<std::string>{} : std::vector<std::string>{"--no-notify"});
+    const std::vector<CommandLatencySample> samples = measure_command_latency(conn_, options);
+    ASSERT_EQ(samples.size(), static_cast<std::size_t>(options.count));
+    for (const CommandLatencySample& s : samples) {
+      EXPECT_EQ(s.status, "executed") << "seq " << s.seq;
+      EXPECT_TRUE(s.commit_to_executed_ms) << "seq " << s.seq;
+    }
+    std::cout << "[ latency  ] " << (notify ? "NOTIFY    " : "--no-notify") << " "
+              << summarize_latency(samples) << std::endl;
+    EXPECT_EQ(rig_.stop_lower(), 0);
+    options.first_seq += options.count;
+  }
+}
+
+}  // namespace
+}  // namespace relay::e2e

@@ -1,0 +1,172 @@
+#include "lower_rig.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <thread>
+
+namespace relay::e2e {
+
+namespace {
+
+constexpr std::chrono::milliseconds kStartLimit{15000};
+constexpr std::chrono::milliseconds kPollStep{20};
+
+std::filesystem::path make_private_dir() {
+  std::string pattern =
+      (std::filesystem::temp_directory_path() / "relay_e2e_lower_XXXXXX").string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    throw std::system_error(errno, std::generic_category(), "mkdtemp " + pattern);
+  }
+  return pattern;
+}
+
+TimePoint from_epoch_us(std::int64_t us) {
+  return TimePoint(std::chrono::microseconds(us));
+}
+
+std::int64_t epoch_us(TimePoint t) {
+  return t.time_since_epoch().count();
+}
+
+}  // namespace
+
+TimePoint now() {
+  return std::chrono::time_point_cast<std::chrono::microseconds>(Clock::now());
+}
+
+LowerRig::LowerRig(std::string dsn, std::int32_t robot_id)
+    : dsn_(std::move(dsn)), robot_id_(robot_id), dir_(make_private_dir()) {}
+
+LowerRig::~LowerRig() {
+  // relay-lower first, so its last frames reach a simulator that is still there.
+  lower_.reset();
+  simulator_.reset();
+  std::error_code ignored;
+  std::filesystem::remove_all(dir_, ignored);
+}
+
+ChildProcess& LowerRig::start_simulator(const std::vector<std::string>& extra_args) {
+  std::vector<std::string> argv{RELAY_SIM_DRIVE_BINARY, "--pty", slcan_path().string()};
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  simulator_ = std::make_unique<ChildProcess>(argv, dir_ / "sim-drive.log");
+  if (!simulator_->wait_for_output("SLCAN adapter on", kStartLimit) ||
+      !std::filesystem::exists(slcan_path())) {
+    throw std::runtime_error("relay-sim-drive did not create " + slcan_path().string() + ":\n" +
+                             simulator_->output());
+  }
+  return *simulator_;
+}
+
+ChildProcess& LowerRig::start_lower(const std::vector<std::string>& extra_args) {
+  std::vector<std::string> argv{RELAY_LOWER_BINARY,
+                                "--can",
+                                "slcan:" + slcan_path().string(),
+                                "--db",
+                                dsn_,
+                                "--robot-id",
+                                std::to_string(robot_id_)};
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  lower_.reset();
+  lower_ = std::make_unique<ChildProcess>(
+      argv, dir_ / ("relay-lower-" + std::to_string(++lower_runs_) + ".log"));
+  if (!lower_->wait_for_output("drives enabled", kStartLimit) ||
+      !lower_->wait_for_output("last handled seq", kStartLimit)) {
+    throw std::runtime_error("relay-lower did not come up:\n" + lower_->output());
+  }
+  return *lower_;
+}
+
+int LowerRig::stop_lower() {
+  if (!lower_) throw std::logic_error("stop_lower: relay-lower was not started");
+  return lower_->terminate();
+}
+
+void insert_mode_command(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
+                         std::string_view mode, std::optional<double> speed_mps,
+                         std::chrono::milliseconds ttl) {
+  db::Params p;
+  p.add(robot_id).add(seq).add(static_cast<std::int64_t>(ttl.count())).add(mode).add(speed_mps);
+  conn.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
+      "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5)",
+      p);
+}
+
+std::optional<AckView> ack_of(db::Connection& conn, std::int32_t robot_id, std::int64_t seq) {
+  db::Result r =
+      conn.exec("SELECT status, reason FROM command_acks WHERE robot_id = $1 AND seq = $2",
+                db::Params().add(robot_id).add(seq));
+  if (r.rows() == 0) return std::nullopt;
+  return AckView{std::string(r.text(0, 0)), std::string(r.text(0, 1))};
+}
+
+std::optional<AckView> wait_for_ack(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
+                                    std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (true) {
+    if (auto ack = ack_of(conn, robot_id, seq)) return ack;
+    if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
+    std::this_thread::sleep_for(kPollStep);
+  }
+}
+
+WheelState latest_feedback(db::Connection& conn, std::int32_t robot_id, TimePoint since) {
+  db::Result r = conn.exec(
+      "SELECT DISTINCT ON (wheel) wheel, velocity_rpm, target_rpm, "
+      "(extract(epoch FROM \"time\") * 1000000)::bigint FROM motor_feedback "
+      "WHERE robot_id = $1 AND fault_code IS NULL AND \"time\" >= to_timestamp($2 / 1e6) "
+      "ORDER BY wheel, \"time\" DESC",
+      db::Params().add(robot_id).add(epoch_us(since)));
+  WheelState state;
+  for (int i = 0; i < r.rows(); ++i) {
+    const std::int64_t wheel = r.int64(i, 0);
+    if (wheel < 1 || wheel > 4) continue;
+    WheelFeedback f;
+    f.velocity_rpm = r.float64(i, 1);
+    if (!r.is_null(i, 2)) f.target_rpm = r.float64(i, 2);
+    f.time = from_epoch_us(r.int64(i, 3));
+    state[static_cast<std::size_t>(wheel - 1)] = f;
+  }
+  return state;
+}
+
+std::string WheelWait::describe() const {
+  std::ostringstream out;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    out << "wheel " << i + 1 << ": ";
+    if (last[i]) {
+      out << last[i]->velocity_rpm << " rpm";
+    } else {
+      out << "no feedback";
+    }
+    out << (i + 1 < last.size() ? ", " : "");
+  }
+  return out.str();
+}
+
+WheelWait wait_for_wheels(db::Connection& conn, std::int32_t robot_id,
+                          const std::array<double, 4>& expected_rpm, double tolerance_rpm,
+                          TimePoint since, std::chrono::milliseconds limit,
+                          const std::vector<int>& wheels) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  WheelWait result;
+  while (true) {
+    result.last = latest_feedback(conn, robot_id, since);
+    result.reached = true;
+    for (int wheel : wheels) {
+      const auto& f = result.last.at(static_cast<std::size_t>(wheel - 1));
+      if (!f || std::fabs(f->velocity_rpm - expected_rpm[static_cast<std::size_t>(wheel - 1)]) >
+                    tolerance_rpm) {
+        result.reached = false;
+      }
+    }
+    if (result.reached || std::chrono::steady_clock::now() > deadline) return result;
+    std::this_thread::sleep_for(kPollStep * 2);
+  }
+}
+
+}  // namespace relay::e2e

@@ -1,0 +1,86 @@
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "child_process.hpp"
+#include "relay/db/connection.hpp"
+#include "relay/shared/command.hpp"
+
+namespace relay::e2e {
+
+// The robot's lower computer on one machine: relay-sim-drive emulating the USB-CAN adapter on
+// a pseudo-terminal in a private directory, and relay-lower on that adapter and a database.
+class LowerRig {
+ public:
+  explicit LowerRig(std::string dsn, std::int32_t robot_id = 1);
+  LowerRig(const LowerRig&) = delete;
+  LowerRig& operator=(const LowerRig&) = delete;
+  ~LowerRig();
+
+  // Starts the simulator and waits until its pseudo-terminal exists. Throws on failure.
+  ChildProcess& start_simulator(const std::vector<std::string>& extra_args = {});
+  // Starts relay-lower on the simulator's adapter and waits until the drives are enabled and
+  // the database is connected. Throws with relay-lower's output on failure.
+  ChildProcess& start_lower(const std::vector<std::string>& extra_args = {});
+  // SIGTERM and wait; returns the exit code. The process's output stays readable.
+  int stop_lower();
+
+  ChildProcess* simulator() { return simulator_.get(); }
+  ChildProcess* lower() { return lower_.get(); }
+  const std::filesystem::path& dir() const { return dir_; }
+  std::filesystem::path slcan_path() const { return dir_ / "slcan"; }
+
+ private:
+  std::string dsn_;
+  std::int32_t robot_id_;
+  std::filesystem::path dir_;
+  int lower_runs_ = 0;
+  std::unique_ptr<ChildProcess> simulator_;
+  std::unique_ptr<ChildProcess> lower_;
+};
+
+struct AckView {
+  std::string status;
+  std::string reason;
+};
+
+struct WheelFeedback {
+  double velocity_rpm = 0.0;
+  std::optional<double> target_rpm;
+  TimePoint time{};
+};
+
+// Latest fault-free feedback per wheel (index = wheel - 1) recorded at or after `since`.
+using WheelState = std::array<std::optional<WheelFeedback>, 4>;
+
+void insert_mode_command(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
+                         std::string_view mode, std::optional<double> speed_mps,
+                         std::chrono::milliseconds ttl);
+std::optional<AckView> ack_of(db::Connection& conn, std::int32_t robot_id, std::int64_t seq);
+std::optional<AckView> wait_for_ack(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
+                                    std::chrono::milliseconds limit);
+WheelState latest_feedback(db::Connection& conn, std::int32_t robot_id, TimePoint since);
+
+// Waits until the latest feedback of every wheel in `wheels` (1..4) is within tolerance_rpm of
+// expected_rpm[wheel - 1]; returns the last state seen either way.
+struct WheelWait {
+  bool reached = false;
+  WheelState last;
+  std::string describe() const;
+};
+WheelWait wait_for_wheels(db::Connection& conn, std::int32_t robot_id,
+                          const std::array<double, 4>& expected_rpm, double tolerance_rpm,
+                          TimePoint since, std::chrono::milliseconds limit,
+                          const std::vector<int>& wheels = {1, 2, 3, 4});
+
+TimePoint now();
+
+}  // namespace relay::e2e

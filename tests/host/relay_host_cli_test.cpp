@@ -1,0 +1,46 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "process.hpp"
+#include "test_database.hpp"
+
+namespace relay {
+namespace {
+
+int lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+TEST(RelayHostCli, RejectsBadFlagsValuesAndConfigsWithOneLineAndExit2) {
+  const auto config =
+      std::filesystem::temp_directory_path() / ("host_" + testing::unique_suffix() + ".json");
+  std::ofstream(config) << R"({"robot_id": 1, "laser": {"prot": 10940}})";
+  for (const std::string& args :
+       {std::string("run --frob"), std::string("run --laser nowhere"),
+        std::string("run --laser 127.0.0.1:99999"), std::string("run --policy random"),
+        std::string("run --robot-id one"), std::string("run --config /nonexistent.json"),
+        std::string("run --config ") + config.string(), std::string("bench reads"),
+        std::string("fly"), std::string("")}) {
+    const auto r = testing::run_process(std::string(RELAY_HOST_BINARY) + " " + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
+    EXPECT_EQ(lines(r.output), 1) << args << ": " << r.output;
+    EXPECT_EQ(r.output.rfind("relay-host: error: ", 0), 0u) << args << ": " << r.output;
+  }
+  const auto r =
+      testing::run_process(std::string(RELAY_HOST_BINARY) + " run --config " + config.string());
+  EXPECT_NE(r.output.find("laser.prot"), std::string::npos) << r.output;
+  std::filesystem::remove(config);
+}
+
+TEST(RelayHostCli, UnreachableDatabaseIsExit1) {
+  const auto r = testing::run_process(std::string(RELAY_HOST_BINARY) +
+                                      " run --db 'host=127.0.0.1 port=1 connect_timeout=1' "
+                                      "--duration-s 1 --log-level off");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("cannot connect"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace relay
