@@ -1,17 +1,21 @@
 -- Least-privilege roles. They are group roles (NOLOGIN): deployments create login roles that are
 -- members, e.g.  CREATE ROLE robot7 LOGIN PASSWORD '...' IN ROLE relay_executor;
 -- Roles are cluster-wide, so they are created only where absent; the grants are per database.
+-- Several databases of one cluster may be migrated at once (tests do), so "create unless
+-- present" must tolerate another session creating the role in between.
 DO $$
+DECLARE
+    role_name text;
 BEGIN
-    IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'relay_writer') THEN
-        CREATE ROLE relay_writer NOLOGIN;
-    END IF;
-    IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'relay_executor') THEN
-        CREATE ROLE relay_executor NOLOGIN;
-    END IF;
-    IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'relay_analyst') THEN
-        CREATE ROLE relay_analyst NOLOGIN;
-    END IF;
+    FOREACH role_name IN ARRAY ARRAY['relay_writer', 'relay_executor', 'relay_analyst'] LOOP
+        IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = role_name) THEN
+            BEGIN
+                EXECUTE format('CREATE ROLE %I NOLOGIN', role_name);
+            EXCEPTION WHEN duplicate_object OR unique_violation THEN
+                NULL;  -- created concurrently by another migration: what we wanted
+            END;
+        END IF;
+    END LOOP;
 END $$;
 
 REVOKE ALL ON ALL TABLES IN SCHEMA public FROM PUBLIC;
