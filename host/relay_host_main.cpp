@@ -3,14 +3,15 @@
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/io_context.hpp>
-#include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "relay/cli/cli.hpp"
+#include "relay/cli/shutdown_trigger.hpp"
 #include "relay/db/dsn.hpp"
+#include "relay/host/camera_pipeline.hpp"
 #include "relay/host/host_config.hpp"
 #include "relay/host/host_daemon.hpp"
 #include "relay/perception/perception_bench.hpp"
@@ -24,10 +25,12 @@ constexpr const char* kUsage =
     "  run                 the host daemon: laser + decisions -> command and sensor rows\n"
     "  bench perception    detect/describe/match timings, matching accuracy, pipeline fps\n";
 
-std::int64_t max_seq(db::Connection& conn, const char* table, std::int32_t robot) {
-  const std::string column = std::string(table) == "commands" ? "seq" : "scan_seq";
+// `table` and `column` are fixed names from this file, never input; the robot id is a parameter.
+std::int64_t max_seq(db::Connection& conn, const char* table, const char* column,
+                     std::int32_t robot) {
   return conn
-      .exec("SELECT coalesce(max(" + column + "), 0) FROM " + table + " WHERE robot_id = $1",
+      .exec(std::string("SELECT coalesce(max(") + column + "), 0) FROM " + table +
+                " WHERE robot_id = $1",
             db::Params().add(robot))
       .int64(0, 0);
 }
@@ -41,6 +44,8 @@ int run_daemon(const std::vector<std::string>& args) {
       "laser", po::value<std::string>(), "laser address HOST:PORT (overrides the config)")(
       "policy", po::value<std::string>(), "paper or corridor (overrides the config)")(
       "duration-s", po::value<double>(), "stop after this many seconds")(
+      "camera", po::value<std::string>(),
+      "camera: synth, a video file, an image pattern or /dev/videoN (overrides the config)")(
       "summary-json", po::value<std::string>(), "write the final counters as JSON here");
   cli::add_common_options(options);
   const po::variables_map vm = cli::parse(options, args);
@@ -79,14 +84,11 @@ int run_daemon(const std::vector<std::string>& args) {
       throw cli::UsageError("--policy: \"" + p + "\" is not paper or corridor");
     }
   }
-  if (!config.camera.source.empty()) {
-    throw cli::UsageError(
-        "config key \"camera.source\": the camera is not wired into relay-host "
-        "run yet; leave it empty");
-  }
+  if (vm.count("camera")) config.camera.source = vm["camera"].as<std::string>();
   config.daemon.commands.robot_id = config.daemon.robot_id;
   config.outbox.dsn = db::resolve_dsn(config.db);
 
+  std::int64_t last_frame_seq = 0;
   {
     // The sequences continue from what is stored, so a restarted host never reuses a seq.
     db::Connection conn = db::connect_with_retry(
@@ -95,50 +97,53 @@ int run_daemon(const std::vector<std::string>& args) {
         [](int attempt, const std::string& error) {
           spdlog::warn("database not reachable yet (attempt {}): {}", attempt, error);
         });
-    config.daemon.last_command_seq = max_seq(conn, "commands", config.daemon.robot_id);
-    config.daemon.last_scan_seq = max_seq(conn, "laser_scans", config.daemon.robot_id);
+    config.daemon.last_command_seq = max_seq(conn, "commands", "seq", config.daemon.robot_id);
+    config.daemon.last_scan_seq = max_seq(conn, "laser_scans", "scan_seq", config.daemon.robot_id);
+    last_frame_seq = max_seq(conn, "detections", "frame_seq", config.daemon.robot_id);
   }
 
   outbox::Outbox outbox(config.outbox);
   outbox.start();
   boost::asio::io_context io;
   host::HostDaemon daemon(io, config.daemon, outbox);
+  std::unique_ptr<host::CameraPipeline> camera;
+  if (!config.camera.source.empty()) {
+    camera = std::make_unique<host::CameraPipeline>(config.camera, config.daemon.robot_id,
+                                                    last_frame_seq, outbox);
+    daemon.set_decision_filter([&camera](const decision::Decision& obstacle) {
+      const fusion::ApproachDecision d = camera->fuse(obstacle);
+      return host::FusedDecision{d.decision, d.text};
+    });
+    camera->start();
+  }
   daemon.start();
   spdlog::info("robot {}: laser {}:{}, policy {}, command seq from {}", config.daemon.robot_id,
                config.daemon.laser.address, config.daemon.laser.port,
                config.daemon.policy == decision::PolicyKind::kPaper ? "paper" : "corridor",
                config.daemon.last_command_seq + 1);
 
-  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-  boost::asio::steady_timer duration(io);
   boost::asio::steady_timer progress(io);
-  auto shutdown = [&] {
-    daemon.stop();
-    progress.cancel();
-    io.stop();
-  };
-  signals.async_wait([&](const boost::system::error_code& ec, int) {
-    if (!ec) shutdown();
-  });
-  if (vm.count("duration-s")) {
-    duration.expires_after(std::chrono::milliseconds(
-        static_cast<long>(std::max(0.0, vm["duration-s"].as<double>()) * 1000)));
-    duration.async_wait([&](const boost::system::error_code& ec) {
-      if (!ec) shutdown();
-    });
-  }
+  const cli::ShutdownTrigger trigger(
+      io, vm.count("duration-s") ? std::optional(vm["duration-s"].as<double>()) : std::nullopt,
+      [&] {
+        daemon.stop();
+        progress.cancel();
+        io.stop();
+      });
   std::function<void()> report = [&] {
     progress.expires_after(std::chrono::seconds(5));
     progress.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
       const auto c = outbox.counters();
-      spdlog::info("scans {}, commands {}, stored scans {}, queued {}", daemon.counters().scans,
-                   daemon.commands().issued(), c.scans_written, c.queued);
+      spdlog::info("scans {}, commands {}, stored scans {}, detections {}, queued {}",
+                   daemon.counters().scans, daemon.commands().issued(), c.scans_written,
+                   c.detections_written, c.queued);
       report();
     });
   };
   report();
   io.run();
+  if (camera) camera->stop();
   outbox.stop(std::chrono::milliseconds(5000));
 
   const outbox::OutboxCounters oc = outbox.counters();
@@ -157,6 +162,13 @@ int run_daemon(const std::vector<std::string>& args) {
         {"rejected_rows", oc.rejected_rows},
         {"not_written", oc.queued}}},
   };
+  if (camera) {
+    const host::CameraCounters cc = camera->counters();
+    summary["camera"] = {{"frames", cc.frames},
+                         {"recognized", cc.recognized},
+                         {"fps", cc.fps},
+                         {"target_decisions", cc.target_decisions}};
+  }
   std::cout << "relay-host: " << summary.dump() << "\n";
   if (vm.count("summary-json"))
     std::ofstream(vm["summary-json"].as<std::string>()) << summary.dump(2);

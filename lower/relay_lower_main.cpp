@@ -4,13 +4,12 @@
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
-#include <boost/asio/signal_set.hpp>
-#include <boost/asio/steady_timer.hpp>
 #include <iostream>
 
 #include "relay/can/transport_factory.hpp"
 #include "relay/canopen/drive_bus.hpp"
 #include "relay/cli/cli.hpp"
+#include "relay/cli/shutdown_trigger.hpp"
 #include "relay/db/dsn.hpp"
 #include "relay/lower/drive_bus_output.hpp"
 #include "relay/lower/lower_config.hpp"
@@ -112,27 +111,17 @@ int run(int argc, char** argv) {
   });
   daemon.start();
 
-  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-  boost::asio::steady_timer duration(io);
-  auto shutdown = [&] {
-    daemon.stop();
-    bus.stop();
-    // Let the zero-velocity frames leave before the port closes.
-    boost::asio::post(io, [&] {
-      bus.close();
-      io.stop();
-    });
-  };
-  signals.async_wait([&](const boost::system::error_code& ec, int) {
-    if (!ec) shutdown();
-  });
-  if (vm.count("duration-s")) {
-    duration.expires_after(std::chrono::milliseconds(
-        static_cast<long>(std::max(0.0, vm["duration-s"].as<double>()) * 1000)));
-    duration.async_wait([&](const boost::system::error_code& ec) {
-      if (!ec) shutdown();
-    });
-  }
+  const cli::ShutdownTrigger trigger(
+      io, vm.count("duration-s") ? std::optional(vm["duration-s"].as<double>()) : std::nullopt,
+      [&] {
+        daemon.stop();
+        bus.stop();
+        // close() drains the transport's queue, so the zero-velocity frames reach every drive.
+        boost::asio::post(io, [&] {
+          bus.close();
+          io.stop();
+        });
+      });
   io.run();
   const lower::LowerCounters& c = daemon.counters();
   std::cout << "relay-lower: polls " << c.polls << ", notifications " << c.notifications

@@ -5,6 +5,7 @@ add_library(relay_decision
   src/avoidance_policy.cpp
   src/obstacle_avoidance.cpp
   src/corridor_policy.cpp
+  src/turn_hysteresis.cpp
 )
 add_library(relay::decision ALIAS relay_decision)
 target_include_directories(relay_decision PUBLIC

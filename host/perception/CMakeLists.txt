@@ -1,6 +1,7 @@
 # Host perception: frame sources, GMM motion detection, our SURF (cv::Feature2D), target
 # recognition with RANSAC, window of attention, dynamic obstacles, grasp bins, per-frame pipeline
-# and its benchmark. Knows nothing about the database: results leave through DetectionSink.
+# and its benchmark, target bearing and range, and the runner thread. Knows nothing about the
+# database: results leave through DetectionSink.
 add_library(relay_perception
   src/attention_tracker.cpp
   src/bar_chart.cpp
@@ -13,8 +14,11 @@ add_library(relay_perception
   src/overlay.cpp
   src/perception_bench.cpp
   src/perception_pipeline.cpp
+  src/perception_runner.cpp
   src/scene_synthesizer.cpp
   src/surf.cpp
+  src/target_geometry.cpp
+  src/target_observation.cpp
   src/target_recognizer.cpp
   src/video_capture_source.cpp
 )
@@ -24,7 +28,7 @@ target_include_directories(relay_perception PUBLIC
 target_include_directories(relay_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_features(relay_perception PUBLIC cxx_std_20)
 target_link_libraries(relay_perception
-  PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE spdlog::spdlog Boost::program_options)
 
 add_executable(relay-bench-perception apps/bench_perception_main.cpp)

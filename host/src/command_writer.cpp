@@ -8,7 +8,8 @@ CommandWriter::CommandWriter(outbox::Outbox& outbox, CommandWriterOptions option
                              std::int64_t last_seq)
     : outbox_(outbox), options_(options), seq_(last_seq) {}
 
-bool CommandWriter::offer(const decision::Decision& decision, TimePoint now) {
+bool CommandWriter::offer(const decision::Decision& decision, TimePoint now,
+                          const std::optional<std::string>& rule_text) {
   const bool changed = !last_mode_ || *last_mode_ != decision.mode ||
                        std::fabs(last_speed_ - decision.speed_mps) > 1e-6;
   if (!changed && now - last_issued_ < options_.refresh_period) return false;
@@ -21,7 +22,7 @@ bool CommandWriter::offer(const decision::Decision& decision, TimePoint now) {
   c.kind = std::string(kCommandKindMode);
   c.mode_text = std::string(to_string(decision.mode));
   c.speed_mps = decision.speed_mps;
-  c.rule = decision.explanation.to_string();
+  c.rule = rule_text ? *rule_text : decision.explanation.to_string();
   outbox_.push(std::move(record));
   ++issued_;
   if (changed) ++by_rule_[decision.explanation.rule];

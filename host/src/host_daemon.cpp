@@ -34,10 +34,14 @@ void HostDaemon::on_scan(const laser::LaserScan& scan) {
 
   decision::RangeScan range{scan.angle_min_rad, scan.angle_increment_rad, scan.ranges_mm, 20,
                             scan.max_range_mm};
-  decision::Decision d = policy_->decide(range);
-  if (filter_) d = filter_(d);
+  const decision::Decision obstacle = policy_->decide(range);
   ++counters_.decisions;
-  writer_.offer(d, now_us());
+  if (filter_) {
+    const FusedDecision fused = filter_(obstacle);
+    writer_.offer(fused.decision, now_us(), fused.text);
+  } else {
+    writer_.offer(obstacle, now_us());
+  }
 
   // The scan is stored after the command is queued: the command is what the robot waits for.
   outbox::ScanRecord record;

@@ -67,6 +67,20 @@ TEST(Heartbeat, ParseMasksToggleBitAndRejectsUnknown) {
   EXPECT_THROW(make_heartbeat(0, NmtState::kBootUp), std::invalid_argument);
 }
 
+TEST(Heartbeat, MasterHeartbeatIsNode127Operational) {
+  EXPECT_EQ(make_heartbeat(0x7F, NmtState::kOperational), frame(0x77F, {0x05}));
+}
+
+// 0x1016 entry: producer node in bits 16-23, time in ms in bits 0-15, bits 24-31 reserved.
+TEST(Heartbeat, ConsumerEntryLayout) {
+  EXPECT_EQ((ConsumerHeartbeatEntry{0x7F, 350}.encode()), 0x007F015Eu);
+  EXPECT_EQ(ConsumerHeartbeatEntry::decode(0x007F015E), (ConsumerHeartbeatEntry{0x7F, 350}));
+  EXPECT_FALSE(ConsumerHeartbeatEntry::decode(0x017F015E).has_value());
+  EXPECT_FALSE((ConsumerHeartbeatEntry{0, 350}.in_use()));
+  EXPECT_FALSE((ConsumerHeartbeatEntry{0x7F, 0}.in_use()));
+  EXPECT_FALSE((ConsumerHeartbeatEntry{128, 350}.in_use()));
+}
+
 // ---- SDO --------------------------------------------------------------------------------
 
 TEST(Sdo, DownloadModesOfOperationIsByteExact) {

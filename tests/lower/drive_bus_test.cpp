@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 
@@ -31,7 +34,36 @@ DriveConfig fast_drive_config() {
   config.state_timeout = std::chrono::milliseconds(300);
   config.profile_acceleration_rpm_per_s = 50000.0;
   config.profile_deceleration_rpm_per_s = 50000.0;
+  config.heartbeat_consumer_timeout_ms = 200;
   return config;
+}
+
+DriveBusConfig fast_bus_config() {
+  DriveBusConfig config;
+  config.drive = fast_drive_config();
+  config.master_heartbeat_ms = 20;
+  return config;
+}
+
+can::CanFrame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  can::CanFrame frame;
+  frame.id = id;
+  frame.dlc = static_cast<std::uint8_t>(bytes.size());
+  std::copy(bytes.begin(), bytes.end(), frame.data.begin());
+  return frame;
+}
+
+// Index in the bus log of the first frame the master sent with this COB-ID, or the log size.
+std::size_t first_sent_by_master(
+    const relay::test::LoopbackBus& loop, std::uint32_t id,
+    const std::function<bool(const can::CanFrame&)>& match = [](const can::CanFrame&) {
+      return true;
+    }) {
+  const auto& log = loop.log();
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    if (log[i].from_master && log[i].frame.id == id && match(log[i].frame)) return i;
+  }
+  return log.size();
 }
 
 class DriveBusTest : public ::testing::Test {
@@ -44,9 +76,7 @@ class DriveBusTest : public ::testing::Test {
     simulator_.emplace(io_, sim_config);
     simulator_->attach(loop_.devices());
     simulator_->start();
-    DriveBusConfig bus_config;
-    bus_config.drive = fast_drive_config();
-    bus_.emplace(io_, loop_.master(), bus_config);
+    bus_.emplace(io_, loop_.master(), fast_bus_config());
     bus_->set_fault_handler([this](const DriveFault& fault) { reported_.push_back(fault); });
     bus_->open();
   }
@@ -265,8 +295,7 @@ TEST_F(DriveBusTest, BringUpClearsAFaultLeftFromBefore) {
 TEST_F(DriveBusTest, EnableWorksWithoutTpdoEventTimer) {
   // Only state changes produce TPDO1 now; a step whose state is already reached is
   // confirmed by the statusword read that goes with it.
-  DriveBusConfig config;
-  config.drive = fast_drive_config();
+  DriveBusConfig config = fast_bus_config();
   config.drive.tpdo1_event_timer_ms = 0;
   bus_.reset();
   bus_.emplace(io_, loop_.master(), config);
@@ -278,9 +307,8 @@ TEST_F(DriveBusTest, EnableWorksWithoutTpdoEventTimer) {
 }
 
 TEST_F(DriveBusTest, MissingDriveFailsBringUpWithClearReason) {
-  DriveBusConfig config;
+  DriveBusConfig config = fast_bus_config();
   config.node_ids = {1, 2, 3, 4, 9};  // node 9 is not on the bus
-  config.drive = fast_drive_config();
   config.drive.state_retries = 1;
   bus_.reset();
   bus_.emplace(io_, loop_.master(), config);
@@ -342,8 +370,7 @@ TEST_F(DriveBusTest, PerFrameTransportErrorIsOnlyCounted) {
 }
 
 TEST_F(DriveBusTest, InvertedNodesGetTheOppositeDriveVelocity) {
-  DriveBusConfig config;
-  config.drive = fast_drive_config();
+  DriveBusConfig config = fast_bus_config();
   config.inverted_nodes = {2, 4};
   bus_.reset();
   bus_.emplace(io_, loop_.master(), config);
@@ -354,6 +381,193 @@ TEST_F(DriveBusTest, InvertedNodesGetTheOppositeDriveVelocity) {
   EXPECT_EQ(simulator_->drive(2).target_velocity(), -100);
   EXPECT_EQ(simulator_->drive(3).target_velocity(), 100);
   EXPECT_EQ(simulator_->drive(4).target_velocity(), -100);
+}
+
+// ---- Master heartbeat and the drives' supervision of it ------------------------------------
+
+TEST_F(DriveBusTest, MasterHeartbeatRunsFromOpenAndDrivesConsumeIt) {
+  ASSERT_TRUE(bring_up().empty());
+  const std::uint8_t master = fast_bus_config().master_node_id;
+  ASSERT_EQ(master, 0x7F);
+  // Heartbeat of node 127, one byte "operational".
+  const auto beats = loop_.sent_by_master(cob::kHeartbeat + master);
+  ASSERT_FALSE(beats.empty());
+  for (const auto& beat : beats) EXPECT_EQ(beat, frame_of(0x77F, {0x05}));
+
+  for (std::uint8_t node : simulator_->node_ids()) {
+    // 0x1016:01 = producer node 0x7F in bits 16-23, 200 ms (0x00C8) in bits 0-15: expedited
+    // download of 4 bytes (0x23), index little-endian, then the value little-endian.
+    const can::CanFrame consumer_write =
+        frame_of(cob::kSdoRx + node, {0x23, 0x16, 0x10, 0x01, 0xC8, 0x00, 0x7F, 0x00});
+    const std::size_t write_at = first_sent_by_master(
+        loop_, cob::kSdoRx + node, [&](const can::CanFrame& f) { return f == consumer_write; });
+    ASSERT_LT(write_at, loop_.log().size()) << "no 0x1016:01 write to node " << int(node);
+    EXPECT_EQ(simulator_->drive(node).consumer_heartbeat_entry(), 0x007F00C8u);
+    // Supervision is in place before the drive is started and enabled, and the master
+    // heartbeat was already running then.
+    const std::size_t start_at = first_sent_by_master(
+        loop_, cob::kNmt,
+        [&](const can::CanFrame& f) { return f == make_nmt(NmtCommand::kStart, node); });
+    const std::size_t enable_at =
+        first_sent_by_master(loop_, cob::kRpdo1 + node, [](const can::CanFrame& f) {
+          const auto pdo = parse_rpdo1(f);
+          return pdo && pdo->controlword == controlword::kEnableOperation;
+        });
+    EXPECT_LT(write_at, start_at) << int(node);
+    EXPECT_LT(start_at, enable_at) << int(node);
+    EXPECT_LT(first_sent_by_master(loop_, cob::kHeartbeat + master), enable_at);
+    EXPECT_EQ(simulator_->drive(node).heartbeat_events(), 0u);
+  }
+  EXPECT_TRUE(bus_->heartbeat_running());
+  // Drives keep running while the master's heartbeat keeps coming.
+  drive_at({100.0, 100.0, 100.0, 100.0});
+  run_for(io_, std::chrono::milliseconds(300));
+  EXPECT_TRUE(bus_->all_enabled());
+  EXPECT_FALSE(bus_->fault_latched());
+  for (std::uint8_t node : simulator_->node_ids()) {
+    EXPECT_EQ(simulator_->drive(node).state(), Cia402State::kOperationEnabled) << int(node);
+  }
+}
+
+TEST_F(DriveBusTest, DrivesBrakeToStandstillWhenTheMasterDiesWithoutStop) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({300.0, -300.0, 300.0, -300.0});
+  // The daemon is killed: nothing more leaves the master, in particular no stop. close()
+  // first, so that the destructor has nothing left to send.
+  bus_->close();
+  EXPECT_FALSE(bus_->heartbeat_running());
+  bus_.reset();
+  loop_.clear_log();
+
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (std::uint8_t node : simulator_->node_ids()) {
+      const auto& drive = simulator_->drive(node);
+      if (drive.state() != Cia402State::kFault || drive.actual_rpm() != 0.0) return false;
+    }
+    return true;
+  })) << "the drives did not stop by themselves";
+  for (const auto& record : loop_.log()) EXPECT_FALSE(record.from_master);
+  for (std::uint8_t node : simulator_->node_ids()) {
+    const auto& drive = simulator_->drive(node);
+    EXPECT_EQ(drive.heartbeat_events(), 1u) << int(node);
+    EXPECT_EQ(drive.target_velocity(), node % 2 == 1 ? 300 : -300) << "no stop was sent";
+    // EMCY 0x8130 (heartbeat error), error register 0x11 (generic + communication).
+    std::size_t emcys = 0;
+    for (const auto& record : loop_.log()) {
+      if (record.frame.id == cob::kEmcy + node) {
+        EXPECT_EQ(record.frame, frame_of(cob::kEmcy + node, {0x30, 0x81, 0x11, 0, 0, 0, 0, 0}));
+        ++emcys;
+      }
+    }
+    EXPECT_EQ(emcys, 1u) << int(node);
+  }
+}
+
+TEST_F(DriveBusTest, DrivesFaultedByMasterLossComeBackWithTheNextBringUp) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({50.0, 50.0, 50.0, 50.0});
+  bus_->stop_heartbeat();  // the io thread of the master stalls: frames, but no heartbeat
+  ASSERT_TRUE(run_until(io_, [&] { return bus_->fault_latched(); }));
+  EXPECT_EQ(reported_.front().kind, DriveFault::Kind::kEmcy);
+  EXPECT_EQ(reported_.front().error_code, 0x8130);
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (double rpm : simulator_->actual_rpm()) {
+      if (rpm != 0.0) return false;
+    }
+    return true;
+  }));
+  // A restarted daemon: open() starts the heartbeat again, bring-up clears the fault.
+  bus_->close();
+  bus_->open();
+  EXPECT_TRUE(bus_->heartbeat_running());
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({20.0, 20.0, 20.0, 20.0});
+}
+
+TEST_F(DriveBusTest, DestructorOfAnOpenBusSendsZeroVelocity) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({200.0, 200.0, 200.0, 200.0});
+  loop_.clear_log();
+  bus_.reset();
+  for (std::uint8_t node : simulator_->node_ids()) {
+    // RPDO1: controlword 0x000F (enable operation) and target velocity 0, little-endian.
+    const auto frames = loop_.sent_by_master(cob::kRpdo1 + node);
+    ASSERT_EQ(frames.size(), 1u) << int(node);
+    EXPECT_EQ(frames[0], frame_of(cob::kRpdo1 + node, {0x0F, 0x00, 0x00, 0x00, 0x00, 0x00}));
+  }
+  EXPECT_FALSE(loop_.master().is_open());
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (double rpm : simulator_->actual_rpm()) {
+      if (std::abs(rpm) > 0.5) return false;
+    }
+    return true;
+  }));
+}
+
+TEST_F(DriveBusTest, NoHeartbeatAfterClose) {
+  ASSERT_TRUE(bring_up().empty());
+  bus_->close();
+  loop_.clear_log();
+  run_for(io_, std::chrono::milliseconds(100));
+  EXPECT_TRUE(loop_.sent_by_master(cob::kHeartbeat + 0x7F).empty());
+}
+
+TEST(DriveBusConfigTest, MasterHeartbeatOffConfiguresNoConsumer) {
+  spdlog::set_level(spdlog::level::warn);
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  DriveSimulatorConfig sim_config;
+  sim_config.tick_period = std::chrono::milliseconds(2);
+  DriveSimulator simulator(io, sim_config);
+  simulator.attach(loop.devices());
+  simulator.start();
+  DriveBusConfig config = fast_bus_config();
+  config.master_heartbeat_ms = 0;
+  DriveBus bus(io, loop.master(), config);
+  bus.open();
+  EXPECT_FALSE(bus.heartbeat_running());
+  std::optional<std::vector<DriveFault>> result;
+  bus.bring_up([&result](const std::vector<DriveFault>& failures) { result = failures; });
+  ASSERT_TRUE(run_until(io, [&] { return result.has_value(); }));
+  EXPECT_TRUE(result->empty());
+  for (const auto& record : loop.log()) {
+    EXPECT_NE(record.frame.id, cob::kHeartbeat + 0x7F);
+    if (const auto request = parse_sdo_request(record.frame)) {
+      EXPECT_NE(request->index, od::kConsumerHeartbeatTime);
+    }
+  }
+}
+
+TEST(DriveBusConfigTest, BadMasterHeartbeatSettingsAreRejected) {
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  auto make = [&](auto edit) {
+    DriveBusConfig config;
+    edit(config);
+    DriveBus bus(io, loop.master(), config);
+  };
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 3; }), std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 0; }), std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 128; }), std::invalid_argument);
+  EXPECT_THROW(make([](DriveBusConfig& c) {
+                 c.drive.heartbeat_consumer_timeout_ms = c.master_heartbeat_ms;
+               }),
+               std::invalid_argument);
+  // With the master heartbeat off, its settings do not matter.
+  EXPECT_NO_THROW(make([](DriveBusConfig& c) {
+    c.master_heartbeat_ms = 0;
+    c.master_node_id = 3;
+  }));
+  EXPECT_NO_THROW(make([](DriveBusConfig& c) { c.master_node_id = 100; }));
+  // A Cia402Drive on its own: the producer it consumes must be another, valid node.
+  DriveConfig drive_config;
+  drive_config.heartbeat_consumer_node_id = 1;
+  EXPECT_THROW(Cia402Drive(io, loop.master(), 1, drive_config), std::invalid_argument);
+  drive_config.heartbeat_consumer_node_id = 200;
+  EXPECT_THROW(Cia402Drive(io, loop.master(), 1, drive_config), std::invalid_argument);
+  drive_config.heartbeat_consumer_node_id = 0x7F;
+  drive_config.heartbeat_consumer_timeout_ms = 0;
+  EXPECT_THROW(Cia402Drive(io, loop.master(), 1, drive_config), std::invalid_argument);
 }
 
 // A node that boots but never answers SDO: the client retries exactly sdo_retries times,

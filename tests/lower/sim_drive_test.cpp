@@ -295,6 +295,94 @@ TEST_F(SimulatedDriveTest, ResetCommunicationRestoresPowerOnMapping) {
   EXPECT_EQ(drive_.nmt_state(), NmtState::kPreOperational);
 }
 
+// ---- Heartbeat consumer (0x1016) -----------------------------------------------------------
+
+constexpr std::uint8_t kMaster = 0x7F;
+
+TEST_F(SimulatedDriveTest, ConsumerHeartbeatObjectFollowsCia301) {
+  power_on();
+  EXPECT_EQ(read(od::kConsumerHeartbeatTime, 0), 1u);  // one entry
+  EXPECT_EQ(read(od::kConsumerHeartbeatTime, 1), 0u);  // unused after power-on
+  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 0, 2, 1)),
+            sdo_abort::kReadOnly);
+  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 2, 0x007F0064, 4)),
+            sdo_abort::kSubIndexDoesNotExist);
+  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x017F0064, 4)),
+            sdo_abort::kInvalidValue);  // reserved bits 24-31 set
+  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x7F0064, 2)),
+            sdo_abort::kLengthTooLow);
+  write(od::kConsumerHeartbeatTime, 1, 0x007F0064, 4);
+  EXPECT_EQ(read(od::kConsumerHeartbeatTime, 1), 0x007F0064u);
+  EXPECT_EQ(drive_.consumer_heartbeat_entry(), 0x007F0064u);
+  // Communication area: reset communication clears it.
+  send(make_nmt(NmtCommand::kResetCommunication, kNode));
+  EXPECT_EQ(drive_.consumer_heartbeat_entry(), 0u);
+}
+
+TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileEnabledBrakesIntoFault) {
+  power_on();
+  write(od::kConsumerHeartbeatTime, 1, ConsumerHeartbeatEntry{kMaster, 100}.encode(), 4);
+  send(make_nmt(NmtCommand::kStart, kNode));
+  enable_by_sdo();
+  write(od::kTargetVelocity, 0, 500, 4);
+  // Not supervised before the first heartbeat arrives (CiA 301).
+  advance(milliseconds(300));
+  EXPECT_EQ(drive_.heartbeat_events(), 0u);
+  EXPECT_EQ(drive_.state(), Cia402State::kOperationEnabled);
+  // Heartbeats within the timeout keep it running.
+  for (int i = 0; i < 5; ++i) {
+    send(make_heartbeat(kMaster, NmtState::kOperational));
+    advance(milliseconds(60));
+  }
+  EXPECT_EQ(drive_.heartbeat_events(), 0u);
+  EXPECT_NEAR(drive_.actual_rpm(), 500.0, 0.5);
+  // Another node's heartbeat does not count.
+  out_.clear();
+  for (int i = 0; i < 3; ++i) {
+    send(make_heartbeat(kNode + 1, NmtState::kOperational));
+    advance(milliseconds(50));
+  }
+  EXPECT_EQ(drive_.heartbeat_events(), 1u);
+  const auto emcy = frames_with_id(cob::kEmcy + kNode);
+  ASSERT_EQ(emcy.size(), 1u);
+  can::CanFrame expected;
+  expected.id = cob::kEmcy + kNode;
+  expected.dlc = 8;
+  expected.data = {0x30, 0x81, 0x11, 0, 0, 0, 0, 0};  // 0x8130, generic + communication error
+  EXPECT_EQ(emcy[0], expected);
+  advance(milliseconds(100));  // 500 rpm at the quick-stop deceleration of 20000 rpm/s
+  EXPECT_EQ(drive_.state(), Cia402State::kFault);
+  EXPECT_EQ(drive_.actual_rpm(), 0.0);
+  EXPECT_EQ(drive_.nmt_state(), NmtState::kOperational);  // 0x1029: no NMT state change
+  EXPECT_EQ(read(od::kErrorCode, 0), 0x8130u);
+  // Silence goes on: still one event. The master comes back: fault reset clears it.
+  advance(milliseconds(300));
+  EXPECT_EQ(drive_.heartbeat_events(), 1u);
+  send(make_heartbeat(kMaster, NmtState::kOperational));
+  EXPECT_EQ(drive_.state(), Cia402State::kFault);
+  write(od::kControlword, 0, 0, 2);
+  write(od::kControlword, 0, controlword::kFaultReset, 2);
+  EXPECT_EQ(drive_.state(), Cia402State::kSwitchOnDisabled);
+}
+
+TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileDisabledIsOnlyReported) {
+  power_on();
+  write(od::kConsumerHeartbeatTime, 1, ConsumerHeartbeatEntry{kMaster, 100}.encode(), 4);
+  send(make_heartbeat(kMaster, NmtState::kOperational));
+  out_.clear();
+  advance(milliseconds(150));
+  EXPECT_EQ(drive_.heartbeat_events(), 1u);
+  auto emcy = frames_with_id(cob::kEmcy + kNode);
+  ASSERT_EQ(emcy.size(), 1u);
+  EXPECT_EQ(parse_emcy(emcy[0])->error_code, 0x8130);
+  EXPECT_EQ(drive_.state(), Cia402State::kSwitchOnDisabled);
+  out_.clear();
+  send(make_heartbeat(kMaster, NmtState::kOperational));
+  emcy = frames_with_id(cob::kEmcy + kNode);
+  ASSERT_EQ(emcy.size(), 1u);
+  EXPECT_TRUE(parse_emcy(emcy[0])->is_error_reset());
+}
+
 TEST(SimulatedDriveConstruction, RejectsInvalidNode) {
   EXPECT_THROW(SimulatedDrive(0, nullptr), std::invalid_argument);
   EXPECT_THROW(SimulatedDrive(128, nullptr), std::invalid_argument);

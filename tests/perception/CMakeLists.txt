@@ -19,3 +19,4 @@ relay_perception_test(perception_motion_test motion_detector_test.cpp frame_sour
   scene_synthesizer_test.cpp dynamic_obstacle_test.cpp)
 relay_perception_test(perception_pipeline_test attention_tracker_test.cpp pipeline_test.cpp
   detection_sink_test.cpp)
+relay_perception_test(perception_target_test target_geometry_test.cpp perception_runner_test.cpp)

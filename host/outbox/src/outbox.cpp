@@ -93,42 +93,34 @@ bool Outbox::push(CommandRecord command) {
   return kept;
 }
 
+bool Outbox::make_room_for_sensor_row() {
+  if (scans_.size() + detections_.size() < options_.max_sensor_rows) return true;
+  if (!scans_.empty()) {
+    scans_.pop_front();
+    ++counters_.dropped_scans;
+  } else {
+    detections_.pop_front();
+    ++counters_.dropped_detections;
+  }
+  if ((counters_.dropped_scans + counters_.dropped_detections) % 1000 == 1) {
+    spdlog::warn(
+        "outbox full ({} sensor rows): dropping the oldest; {} scans and {} "
+        "detections dropped so far",
+        options_.max_sensor_rows, counters_.dropped_scans, counters_.dropped_detections);
+  }
+  return false;
+}
+
 bool Outbox::push(ScanRecord scan) {
   std::lock_guard lock(mutex_);
-  bool kept = true;
-  if (scans_.size() + detections_.size() >= options_.max_sensor_rows) {
-    kept = false;
-    if (!scans_.empty()) {
-      scans_.pop_front();
-      ++counters_.dropped_scans;
-    } else {
-      detections_.pop_front();
-      ++counters_.dropped_detections;
-    }
-    if ((counters_.dropped_scans + counters_.dropped_detections) % 1000 == 1) {
-      spdlog::warn(
-          "outbox full ({} sensor rows): dropping the oldest; {} scans and {} "
-          "detections dropped so far",
-          options_.max_sensor_rows, counters_.dropped_scans, counters_.dropped_detections);
-    }
-  }
+  const bool kept = make_room_for_sensor_row();
   scans_.push_back({next_id_++, std::move(scan)});
   return kept;
 }
 
 bool Outbox::push(DetectionRecord detection) {
   std::lock_guard lock(mutex_);
-  bool kept = true;
-  if (scans_.size() + detections_.size() >= options_.max_sensor_rows) {
-    kept = false;
-    if (!scans_.empty()) {
-      scans_.pop_front();
-      ++counters_.dropped_scans;
-    } else {
-      detections_.pop_front();
-      ++counters_.dropped_detections;
-    }
-  }
+  const bool kept = make_room_for_sensor_row();
   detections_.push_back({next_id_++, std::move(detection)});
   return kept;
 }

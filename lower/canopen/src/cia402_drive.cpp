@@ -80,6 +80,14 @@ Cia402Drive::Cia402Drive(boost::asio::io_context& io, can::CanTransport& transpo
     throw std::invalid_argument(
         "Cia402Drive: heartbeat_timeout must be longer than heartbeat_producer_ms");
   }
+  if (config_.heartbeat_consumer_node_id != 0 &&
+      (!is_valid_node_id(config_.heartbeat_consumer_node_id) ||
+       config_.heartbeat_consumer_node_id == node_id ||
+       config_.heartbeat_consumer_timeout_ms == 0)) {
+    throw std::invalid_argument(
+        "Cia402Drive: heartbeat consumer needs a producer node id in 1..127 other than the "
+        "drive's own and a timeout > 0 ms");
+  }
 }
 
 Cia402Drive::~Cia402Drive() {
@@ -179,6 +187,14 @@ std::vector<Cia402Drive::Step> Cia402Drive::bring_up_steps() const {
   add_write({od::kProfileDeceleration, 0, decel, 4}, "profile deceleration");
   add_write({od::kHeartbeatProducerTime, 0, config_.heartbeat_producer_ms, 2},
             "heartbeat producer time");
+  if (config_.heartbeat_consumer_node_id != 0) {
+    // Before NMT start and the enable steps, so the drive never runs unsupervised. Sub-index
+    // 0 is the read-only entry count; entry 1 is the one every drive with 0x1016 has.
+    const ConsumerHeartbeatEntry entry{config_.heartbeat_consumer_node_id,
+                                       config_.heartbeat_consumer_timeout_ms};
+    add_write({od::kConsumerHeartbeatTime, 1, entry.encode(), 4},
+              "consumer heartbeat time of the master");
+  }
   if (config_.heartbeat_producer_ms != 0) {
     Step watch;
     watch.kind = Step::Kind::kWatchHeartbeat;

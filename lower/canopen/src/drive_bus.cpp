@@ -9,11 +9,16 @@
 #include <string>
 
 #include "relay/canopen/cob_id.hpp"
+#include "relay/canopen/nmt.hpp"
 
 namespace relay::canopen {
 
 DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, DriveBusConfig config)
-    : io_(io), transport_(transport), config_(std::move(config)), alive_(std::make_shared<int>(0)) {
+    : io_(io),
+      transport_(transport),
+      config_(std::move(config)),
+      heartbeat_timer_(io),
+      alive_(std::make_shared<int>(0)) {
   if (config_.node_ids.empty()) throw std::invalid_argument("DriveBus: no node ids configured");
   std::set<std::uint8_t> seen;
   for (std::uint8_t node : config_.node_ids) {
@@ -31,6 +36,19 @@ DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, Dr
                                   " is not one of the node ids");
     }
   }
+  config_.drive.heartbeat_consumer_node_id = 0;
+  if (config_.master_heartbeat_ms != 0) {
+    if (!is_valid_node_id(config_.master_node_id) || seen.contains(config_.master_node_id)) {
+      throw std::invalid_argument("DriveBus: master node id " +
+                                  std::to_string(config_.master_node_id) +
+                                  " must be in 1..127 and not one of the drives' node ids");
+    }
+    if (config_.drive.heartbeat_consumer_timeout_ms <= config_.master_heartbeat_ms) {
+      throw std::invalid_argument(
+          "DriveBus: heartbeat_consumer_timeout_ms must be longer than master_heartbeat_ms");
+    }
+    config_.drive.heartbeat_consumer_node_id = config_.master_node_id;
+  }
   for (std::uint8_t node : config_.node_ids) {
     DriveConfig drive_config = config_.drive;
     drive_config.invert_direction =
@@ -46,8 +64,19 @@ DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, Dr
 }
 
 DriveBus::~DriveBus() {
+  stop_heartbeat();
+  if (open_) {
+    // An owner that forgot stop() must not leave the wheels turning until the drives' own
+    // heartbeat supervision reacts. Best effort: a destructor cannot report a failed send.
+    try {
+      stop();
+      transport_.close();
+    } catch (const std::exception& e) {
+      spdlog::error("drive bus: {}: stop on destruction failed: {}", transport_.name(), e.what());
+    }
+    open_ = false;
+  }
   alive_.reset();
-  if (open_) transport_.close();
 }
 
 void DriveBus::open() {
@@ -60,12 +89,43 @@ void DriveBus::open() {
         if (!alive.expired()) handle_transport_error(error, what);
       });
   open_ = true;
+  start_heartbeat();
 }
 
 void DriveBus::close() {
+  stop_heartbeat();
   if (!open_) return;
   transport_.close();
   open_ = false;
+}
+
+void DriveBus::start_heartbeat() {
+  if (heartbeat_running_ || config_.master_heartbeat_ms == 0) return;
+  heartbeat_running_ = true;
+  transport_.send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
+  heartbeat_timer_.expires_after(std::chrono::milliseconds(config_.master_heartbeat_ms));
+  schedule_heartbeat();
+}
+
+void DriveBus::stop_heartbeat() {
+  heartbeat_running_ = false;
+  heartbeat_timer_.cancel();
+}
+
+void DriveBus::schedule_heartbeat() {
+  heartbeat_timer_.async_wait(
+      [this, alive = std::weak_ptr<int>(alive_)](const boost::system::error_code& ec) {
+        if (ec || alive.expired() || !heartbeat_running_) return;
+        transport_.send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
+        // From the previous deadline, not from now: late wake-ups do not add up and stretch
+        // the period towards the drives' consumer timeout. After a longer stall, no burst.
+        const auto period = std::chrono::milliseconds(config_.master_heartbeat_ms);
+        auto next = heartbeat_timer_.expiry() + period;
+        const auto now = boost::asio::steady_timer::clock_type::now();
+        if (next <= now) next = now + period;
+        heartbeat_timer_.expires_at(next);
+        schedule_heartbeat();
+      });
 }
 
 void DriveBus::handle_frame(const can::CanFrame& frame) {

@@ -90,6 +90,9 @@ void SimulatedDrive::reset_communication() {
   tpdo_entries_ = {};
   tpdo_entries_[0] = canopen::PdoMappingEntry{od::kStatusword, 0, 16}.encode();
   tpdo_map_count_ = 1;
+  consumer_heartbeat_ = 0;
+  consumer_last_seen_.reset();
+  consumer_error_ = false;
   last_sent_statusword_.reset();
   sync_count_ = 0;
 }
@@ -211,6 +214,13 @@ void SimulatedDrive::receive(const can::CanFrame& frame, SimTime now) {
     if (const auto message = canopen::parse_nmt(frame)) {
       if (message->node_id == 0 || message->node_id == node_id_) handle_nmt(*message, now);
     }
+    return;
+  }
+  // Heartbeat consumption is NMT error control: it runs in every NMT state, stopped included.
+  if (const auto entry = canopen::ConsumerHeartbeatEntry::decode(consumer_heartbeat_);
+      entry && entry->in_use() && frame.id == canopen::cob::kHeartbeat + entry->producer_node_id &&
+      frame.dlc == 1) {
+    on_consumed_heartbeat(now);
     return;
   }
   if (nmt_state_ == NmtState::kStopped) return;
@@ -344,6 +354,10 @@ SimulatedDrive::Access SimulatedDrive::read_object(std::uint16_t index,
       return only_sub0(error_register_, 1);
     case od::kHeartbeatProducerTime:
       return only_sub0(heartbeat_ms_, 2);
+    case od::kConsumerHeartbeatTime:
+      if (subindex == 0) return value(1, 1);  // one consumer entry
+      if (subindex == 1) return value(consumer_heartbeat_, 4);
+      return {0, 0, abort_code::kSubIndexDoesNotExist};
     case od::kIdentity:
       switch (subindex) {
         case 0:
@@ -476,6 +490,14 @@ std::uint32_t SimulatedDrive::write_object(std::uint16_t index, std::uint8_t sub
   switch (index) {
     case od::kHeartbeatProducerTime:
       heartbeat_ms_ = static_cast<std::uint16_t>(value);
+      return 0;
+    case od::kConsumerHeartbeatTime:
+      if (subindex != 1) return abort_code::kReadOnly;
+      if (!canopen::ConsumerHeartbeatEntry::decode(value)) return abort_code::kInvalidValue;
+      consumer_heartbeat_ = value;
+      // CiA 301: monitoring (re)starts with the next heartbeat received.
+      consumer_last_seen_.reset();
+      consumer_error_ = false;
       return 0;
     case od::kRpdo1Communication:
       if (subindex == 1) return write_cob(rpdo_cob_);
@@ -614,12 +636,48 @@ void SimulatedDrive::inject_emcy(std::uint16_t error_code, SimTime now) {
   if (!powered_) return;
   spdlog::info("sim node {}: injected EMCY 0x{:04X} ({})", node_id_, error_code,
                canopen::emcy_error_description(error_code));
+  enter_fault(error_code, now);
+}
+
+void SimulatedDrive::enter_fault(std::uint16_t error_code, SimTime now) {
   error_code_ = error_code;
   error_register_ = error_register_for(error_code);
   if (nmt_state_ != NmtState::kStopped) {
     emit(canopen::make_emcy({node_id_, error_code, error_register_, {}}));
   }
   if (state_ != Cia402State::kFault) set_state(Cia402State::kFaultReactionActive, now);
+}
+
+void SimulatedDrive::on_consumed_heartbeat(SimTime now) {
+  consumer_last_seen_ = now;
+  if (!consumer_error_) return;
+  consumer_error_ = false;
+  // A fault is cleared by the master's fault reset (which sends the EMCY 0x0000 then); a
+  // heartbeat event that did not fault the drive disappears with the producer's return.
+  if (state_ != Cia402State::kFault && state_ != Cia402State::kFaultReactionActive &&
+      nmt_state_ != NmtState::kStopped) {
+    emit(canopen::make_emcy({node_id_, 0x0000, error_register_, {}}));
+  }
+}
+
+void SimulatedDrive::on_heartbeat_event(SimTime now) {
+  constexpr std::uint16_t kHeartbeatError = 0x8130;
+  ++heartbeat_events_;
+  consumer_error_ = true;
+  const auto entry = canopen::ConsumerHeartbeatEntry::decode(consumer_heartbeat_);
+  spdlog::warn("sim node {}: no heartbeat from node {} for {} ms", node_id_,
+               entry ? entry->producer_node_id : 0, entry ? entry->timeout_ms : 0);
+  if (state_ == Cia402State::kOperationEnabled || state_ == Cia402State::kQuickStopActive) {
+    enter_fault(kHeartbeatError, now);
+    return;
+  }
+  if (nmt_state_ != NmtState::kStopped) {
+    emit(canopen::make_emcy(
+        {node_id_,
+         kHeartbeatError,
+         static_cast<std::uint8_t>(error_register_ | error_register_for(kHeartbeatError)),
+         {}}));
+  }
 }
 
 void SimulatedDrive::inject_sdo_abort(std::uint16_t index, std::uint8_t subindex,
@@ -631,6 +689,13 @@ void SimulatedDrive::tick(SimTime now) {
   if (!powered_) return;
   const double dt_s = last_tick_ ? std::chrono::duration<double>(now - *last_tick_).count() : 0.0;
   last_tick_ = now;
+
+  if (const auto entry = canopen::ConsumerHeartbeatEntry::decode(consumer_heartbeat_);
+      entry && entry->in_use() && consumer_last_seen_ &&
+      now - *consumer_last_seen_ > std::chrono::milliseconds(entry->timeout_ms)) {
+    consumer_last_seen_.reset();  // one event per silence; the next heartbeat re-arms
+    on_heartbeat_event(now);
+  }
 
   // Velocity ramp of profile velocity mode.
   double goal = 0.0;

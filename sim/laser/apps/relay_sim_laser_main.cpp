@@ -11,7 +11,9 @@
 #include <optional>
 #include <string>
 
+#include "relay/db/connection.hpp"
 #include "relay/sim_laser/laser_simulator.hpp"
+#include "relay/sim_laser/scan_replay.hpp"
 #include "relay/sim_world/world.hpp"
 
 namespace po = boost::program_options;
@@ -46,6 +48,17 @@ int main(int argc, char** argv) {
       "scenario", po::value<std::string>(), "world scenario JSON (default: an empty world)")(
       "drop-after-scans", po::value<int>(), "fault injection: close each connection after N scans")(
       "mute", "fault injection: accept connections but never answer")(
+      "corrupt-every", po::value<int>(),
+      "fault injection: break the checksum of every Nth streamed scan")(
+      "replay-db", po::value<std::string>(),
+      "serve the scans recorded in laser_scans of this database (DSN) instead of ray casting")(
+      "replay-robot", po::value<long long>(), "robot_id of the recorded scans (with --replay-db)")(
+      "replay-from", po::value<std::string>(),
+      "first host_time to replay (timestamptz), inclusive")(
+      "replay-to", po::value<std::string>(), "last host_time to replay (timestamptz), inclusive")(
+      "replay-pace", po::value<std::string>()->default_value("recorded"),
+      "recorded: at the sensor timestamps' pace; fixed: one recorded scan per scan period")(
+      "replay-once", "stop at the last recorded scan (repeat it) instead of looping")(
       "log-level", po::value<std::string>()->default_value("info"), "trace|debug|info|warn|error");
   po::variables_map vm;
   try {
@@ -84,7 +97,61 @@ int main(int argc, char** argv) {
     sim_options.corrupt_every_scans = static_cast<std::uint32_t>(n);
   }
 
+  const bool replay = vm.count("replay-db") > 0;
+  if (replay != (vm.count("replay-robot") > 0)) {
+    return usage_error("--replay-db and --replay-robot go together");
+  }
+  if (!replay && (vm.count("replay-from") || vm.count("replay-to") || vm.count("replay-once"))) {
+    return usage_error("--replay-from, --replay-to and --replay-once need --replay-db");
+  }
+  if (replay && vm.count("scenario")) {
+    return usage_error("--scenario and --replay-db exclude each other");
+  }
+  const std::string pace = vm["replay-pace"].as<std::string>();
+  if (pace != "recorded" && pace != "fixed") {
+    return usage_error("--replay-pace must be recorded or fixed, got '" + pace + "'");
+  }
+
   try {
+    if (replay) {
+      relay::sim_laser::ReplaySelection selection;
+      selection.robot_id = vm["replay-robot"].as<long long>();
+      if (vm.count("replay-from")) selection.from = vm["replay-from"].as<std::string>();
+      if (vm.count("replay-to")) selection.to = vm["replay-to"].as<std::string>();
+      relay::db::Connection connection(vm["replay-db"].as<std::string>());
+      auto scans = relay::sim_laser::load_recorded_scans(connection, selection);
+      if (scans.empty()) {
+        std::cerr << kName << ": error: no laser_scans rows for robot " << selection.robot_id
+                  << " in the selected time range\n";
+        return 1;
+      }
+      spdlog::info("sim-laser: replaying {} recorded scans of robot {} ({} pace)", scans.size(),
+                   selection.robot_id, pace);
+      relay::sim_laser::ScanReplay replayer(std::move(scans), vm.count("replay-once") == 0);
+      // The recording starts playing when the first client asks for a scan, not at launch.
+      std::optional<std::chrono::steady_clock::time_point> started;
+      relay::sim_laser::ScanSource source;
+      if (pace == "recorded") {
+        source = [&replayer, &started] {
+          const auto now = std::chrono::steady_clock::now();
+          if (!started) started = now;
+          return replayer.at(std::chrono::duration<double>(now - *started).count());
+        };
+      } else {
+        source = [&replayer] { return replayer.next(); };
+      }
+      boost::asio::io_context io;
+      relay::sim_laser::LaserSimulator simulator(io, std::move(source),
+                                                 static_cast<std::uint16_t>(port), sim_options);
+      std::cout << "listening on " << sim_options.address << ":" << simulator.port() << std::endl;
+      boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+      signals.async_wait([&](const boost::system::error_code&, int) {
+        simulator.stop();
+        io.stop();
+      });
+      io.run();
+      return 0;
+    }
     relay::sim_world::World world =
         vm.count("scenario") ? relay::sim_world::World::load(vm["scenario"].as<std::string>())
                              : relay::sim_world::World(relay::sim_world::Scenario{});

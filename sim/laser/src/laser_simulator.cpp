@@ -34,15 +34,15 @@ void log_if_escaped(std::exception_ptr e) {
 struct Session;
 
 struct LaserSimulator::Impl : std::enable_shared_from_this<Impl> {
-  Impl(asio::io_context& io_context, relay::sim_world::World& w, LaserSimulatorOptions o)
+  Impl(asio::io_context& io_context, ScanSource s, LaserSimulatorOptions o)
       : io(io_context),
-        world(w),
+        source(std::move(s)),
         options(std::move(o)),
         acceptor(io),
         started(std::chrono::steady_clock::now()) {}
 
   asio::io_context& io;
-  relay::sim_world::World& world;
+  ScanSource source;
   LaserSimulatorOptions options;
   tcp::acceptor acceptor;
   std::chrono::steady_clock::time_point started;
@@ -155,9 +155,7 @@ struct Session : std::enable_shared_from_this<Session> {
 
   void handle(const std::string& line) {
     ++sim->commands[line.substr(0, std::min<std::size_t>(2, line.size()))];
-    auto& world = sim->world;
-    ScipResponder::Outcome outcome =
-        responder.handle(line, sim->timestamp_ms(), [&world] { return world.cast_scan(); });
+    ScipResponder::Outcome outcome = responder.handle(line, sim->timestamp_ms(), sim->source);
     send(std::move(outcome.reply));
     if (outcome.stop_stream) ++stream_generation;
     if (outcome.start_stream) {
@@ -186,7 +184,7 @@ struct Session : std::enable_shared_from_this<Session> {
       next += period;
       ++sent;
       const int remaining = request.number_of_scans == 0 ? 0 : request.number_of_scans - sent;
-      const auto full = sim->world.cast_scan();
+      const auto full = sim->source();
       std::string block = responder.stream_block(request, remaining, sim->timestamp_ms(), full);
       if (sim->options.corrupt_every_scans &&
           (scans_sent + 1) % *sim->options.corrupt_every_scans == 0) {
@@ -265,7 +263,13 @@ void LaserSimulator::Impl::stop() {
 
 LaserSimulator::LaserSimulator(asio::io_context& io, relay::sim_world::World& world,
                                std::uint16_t port, LaserSimulatorOptions options)
-    : impl_(std::make_shared<Impl>(io, world, std::move(options))) {
+    : LaserSimulator(io, ScanSource([&world] { return world.cast_scan(); }), port,
+                     std::move(options)) {}
+
+LaserSimulator::LaserSimulator(asio::io_context& io, ScanSource source, std::uint16_t port,
+                               LaserSimulatorOptions options)
+    : impl_(std::make_shared<Impl>(io, std::move(source), std::move(options))) {
+  if (!impl_->source) throw std::invalid_argument("sim-laser: the scan source is empty");
   const std::string where = impl_->options.address + ":" + std::to_string(port);
   try {
     const tcp::endpoint endpoint(asio::ip::make_address(impl_->options.address), port);

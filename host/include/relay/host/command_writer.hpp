@@ -26,8 +26,10 @@ class CommandWriter {
  public:
   CommandWriter(outbox::Outbox& outbox, CommandWriterOptions options, std::int64_t last_seq);
 
-  // Returns true when a command row was queued.
-  bool offer(const decision::Decision& decision, TimePoint now);
+  // Returns true when a command row was queued. `rule_text` overrides the decision's own
+  // explanation in the row's `rule` column (e.g. the fusion policy's fuller account).
+  bool offer(const decision::Decision& decision, TimePoint now,
+             const std::optional<std::string>& rule_text = std::nullopt);
 
   std::int64_t issued() const { return issued_; }
   std::int64_t last_seq() const { return seq_; }

@@ -11,7 +11,7 @@ namespace relay::host {
 
 struct CameraConfig {
   std::string source;  // empty: no camera; "synth", a video file, an image pattern, /dev/videoN
-  std::string template_image;
+  std::string template_image = "/usr/share/doc/opencv-doc/examples/data/box.png";
   double template_width_mm = 200.0;
   double max_fps = 15.0;
 };

@@ -31,9 +31,14 @@ struct HostCounters {
   std::int64_t decisions = 0;
 };
 
+// The command to issue and the text recorded in its `rule` column.
+struct FusedDecision {
+  decision::Decision decision;
+  std::string text;
+};
 // Optional fusion of a decision with what the camera sees: given the obstacle rule's decision,
 // returns the decision to issue (see host/fusion). Without one the obstacle rule decides alone.
-using DecisionFilter = std::function<decision::Decision(const decision::Decision&)>;
+using DecisionFilter = std::function<FusedDecision(const decision::Decision&)>;
 
 // The host computer's loop on one io_context: every laser scan goes to the outbox (laser_scans)
 // and through the avoidance policy; the decision, optionally fused with the target the camera

@@ -86,6 +86,8 @@ class Outbox {
   };
 
   void run();
+  // Under the lock: drops the oldest sensor row when the bound is reached; false if it did.
+  bool make_room_for_sensor_row();
   bool take(Batch& batch, bool commands_only);
   void commit(const Batch& batch);
   void write_commands(db::Connection& conn, const std::vector<CommandRecord>& rows);

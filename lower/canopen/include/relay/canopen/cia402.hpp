@@ -10,6 +10,7 @@ namespace relay::canopen {
 namespace od {
 inline constexpr std::uint16_t kDeviceType = 0x1000;
 inline constexpr std::uint16_t kErrorRegister = 0x1001;
+inline constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;  // u32 array, see nmt.hpp
 inline constexpr std::uint16_t kHeartbeatProducerTime = 0x1017;  // u16, ms, 0 = off
 inline constexpr std::uint16_t kIdentity = 0x1018;
 inline constexpr std::uint16_t kRpdo1Communication = 0x1400;

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -21,6 +22,15 @@ struct DriveBusConfig {
   // Nodes whose motors are mounted mirrored: DriveConfig::invert_direction is set for them.
   std::vector<std::uint8_t> inverted_nodes;
   DriveConfig drive;
+
+  // Master heartbeat producer: COB-ID 0x700 + master_node_id, one byte 0x05 (operational),
+  // every master_heartbeat_ms from open() to close(). Each drive is configured (0x1016:01) to
+  // consume it with DriveConfig::heartbeat_consumer_timeout_ms, so the drives brake to a stop
+  // by themselves when this process dies without sending stop (crash, kill -9, cable pulled).
+  // 127 is the node id left to the master by convention here: drives must not use it.
+  // master_heartbeat_ms = 0 turns both the producer and the drives' consumer off.
+  std::uint8_t master_node_id = 0x7F;
+  std::uint16_t master_heartbeat_ms = 100;
 };
 
 // The drives of the platform on one CAN bus. Owns one Cia402Drive per node, routes received
@@ -34,8 +44,11 @@ class DriveBus {
   using FeedbackHandler = std::function<void(std::uint8_t node_id, const DriveFeedback&)>;
 
   // Throws std::invalid_argument for an empty, duplicate or out-of-range node id list, an
-  // inverted node that is not in node_ids, or a DriveConfig that Cia402Drive rejects.
+  // inverted node that is not in node_ids, a DriveConfig that Cia402Drive rejects, and (with
+  // the master heartbeat on) a master node id outside 1..127 or used by a drive, or a consumer
+  // timeout not longer than master_heartbeat_ms.
   DriveBus(boost::asio::io_context& io, can::CanTransport& transport, DriveBusConfig config = {});
+  // Still open: stop() (zero velocity) first, best effort, then close().
   ~DriveBus();
   DriveBus(const DriveBus&) = delete;
   DriveBus& operator=(const DriveBus&) = delete;
@@ -43,8 +56,11 @@ class DriveBus {
   void set_fault_handler(FaultHandler handler) { on_fault_ = std::move(handler); }
   void set_feedback_handler(FeedbackHandler handler) { on_feedback_ = std::move(handler); }
 
-  // Opens the transport with this bus as its receiver (throws what the transport throws).
+  // Opens the transport with this bus as its receiver (throws what the transport throws) and
+  // starts the master heartbeat.
   void open();
+  // Stops the master heartbeat and closes the transport. Sends no stop: a caller that wants
+  // the wheels stopped calls stop() first; otherwise the drives' heartbeat consumer stops them.
   void close();
   bool is_open() const { return open_; }
   // Also usable by an owner that opened the transport itself and forwards frames.
@@ -54,6 +70,12 @@ class DriveBus {
   // and counted only, because the protocol supervision already covers a lost frame.
   void handle_transport_error(const std::error_code& error, std::string_view what);
   std::uint64_t transport_warnings() const { return transport_warnings_; }
+
+  // The master heartbeat on its own, for an owner that opened the transport itself. Starting
+  // sends one heartbeat at once; both are idempotent; no-ops when master_heartbeat_ms is 0.
+  void start_heartbeat();
+  void stop_heartbeat();
+  bool heartbeat_running() const { return heartbeat_running_; }
 
   // Brings every drive up in parallel; done receives the failures (empty on success).
   void bring_up(Completion done);
@@ -81,6 +103,7 @@ class DriveBus {
  private:
   void on_drive_fault(const DriveFault& fault);
   void run_on_all(bool reset, Completion done);
+  void schedule_heartbeat();
 
   boost::asio::io_context& io_;
   can::CanTransport& transport_;
@@ -89,6 +112,8 @@ class DriveBus {
   std::vector<DriveFault> faults_;
   bool open_ = false;
   std::uint64_t transport_warnings_ = 0;
+  boost::asio::steady_timer heartbeat_timer_;
+  bool heartbeat_running_ = false;
   std::shared_ptr<int> alive_;
   FaultHandler on_fault_;
   FeedbackHandler on_feedback_;

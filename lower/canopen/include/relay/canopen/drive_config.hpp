@@ -23,6 +23,13 @@ struct DriveConfig {
   // above the producer time so that one lost frame is not an emergency stop.
   std::chrono::milliseconds heartbeat_timeout{350};
 
+  // The reverse direction: the drive consumes the master's heartbeat (0x1016:01) and takes
+  // its communication-error reaction (EMCY 0x8130, fault, motor braked to standstill) when
+  // the master falls silent this long, e.g. because relay-lower was killed. Node id 0 = not
+  // configured (0x1016 is left untouched); DriveBus sets it to its master_node_id.
+  std::uint8_t heartbeat_consumer_node_id = 0;
+  std::uint16_t heartbeat_consumer_timeout_ms = 350;
+
   std::uint8_t tpdo1_transmission_type = 255;  // event driven
   std::uint16_t tpdo1_event_timer_ms = 100;    // periodic feedback even without a change; 0 = off
 

@@ -51,4 +51,28 @@ can::CanFrame make_heartbeat(std::uint8_t node_id, NmtState state);
 // nullopt unless COB-ID 0x701..0x77F, dlc 1 and a known state.
 std::optional<Heartbeat> parse_heartbeat(const can::CanFrame& frame);
 
+// One entry (sub-index 1..127) of the consumer heartbeat time object 0x1016 (CiA 301): bits
+// 24-31 reserved (0), bits 16-23 node id of the monitored producer, bits 0-15 timeout in ms.
+// An entry with node id 0 (or above 127) or time 0 is unused. Sub-index 0 is the read-only
+// count of entries the device supports. Monitoring starts with the first heartbeat received.
+struct ConsumerHeartbeatEntry {
+  std::uint8_t producer_node_id = 0;
+  std::uint16_t timeout_ms = 0;
+
+  constexpr bool in_use() const {
+    return producer_node_id >= 1 && producer_node_id <= 127 && timeout_ms != 0;
+  }
+  constexpr std::uint32_t encode() const {
+    return (static_cast<std::uint32_t>(producer_node_id) << 16) | timeout_ms;
+  }
+  // nullopt when the reserved bits 24-31 are set.
+  static constexpr std::optional<ConsumerHeartbeatEntry> decode(std::uint32_t value) {
+    if ((value & 0xFF000000u) != 0) return std::nullopt;
+    return ConsumerHeartbeatEntry{static_cast<std::uint8_t>((value >> 16) & 0xFF),
+                                  static_cast<std::uint16_t>(value & 0xFFFF)};
+  }
+  friend constexpr bool operator==(const ConsumerHeartbeatEntry&,
+                                   const ConsumerHeartbeatEntry&) = default;
+};
+
 }  // namespace relay::canopen

@@ -36,6 +36,14 @@ struct SimulatedDriveConfig {
 //
 // Pure logic: time comes in as arguments, frames leave through the sink, so tests can drive
 // it step by step; DriveSimulator supplies the clock on an io_context.
+//
+// Heartbeat consumer (0x1016, one entry): once configured and after the first heartbeat of
+// the monitored producer, a silence longer than the entry's time is a heartbeat event: EMCY
+// 0x8130 and, while the power stage is enabled (operation enabled or quick stop active), the
+// reaction of a drive whose abort connection option (0x6007) is "fault": fault reaction active,
+// braking at the quick-stop deceleration, then fault. The NMT state is left unchanged (0x1029
+// "no state change"). In any other CiA 402 state only the EMCY is sent, and an EMCY 0x0000
+// follows when the producer's heartbeat returns.
 class SimulatedDrive {
  public:
   // Throws std::invalid_argument for a node id outside 1..127.
@@ -69,6 +77,10 @@ class SimulatedDrive {
   std::int32_t target_velocity() const { return target_velocity_; }
   std::int8_t mode_of_operation() const { return mode_; }
   std::uint16_t heartbeat_ms() const { return heartbeat_ms_; }
+  // 0x1016:01 as last written (0 after power-on and reset communication).
+  std::uint32_t consumer_heartbeat_entry() const { return consumer_heartbeat_; }
+  // Heartbeat events (consumer timeouts) since power-on.
+  unsigned heartbeat_events() const { return heartbeat_events_; }
   bool silent() const { return silent_; }
   // The mapping in effect (the first "number of entries" entries of 0x1600 / 0x1A00).
   std::vector<canopen::PdoMappingEntry> rpdo1_mapping() const;
@@ -98,6 +110,9 @@ class SimulatedDrive {
   void set_state(canopen::Cia402State state, SimTime now);
   void set_nmt_state(canopen::NmtState state, SimTime now);
   void after_change(SimTime now);
+  void enter_fault(std::uint16_t error_code, SimTime now);
+  void on_consumed_heartbeat(SimTime now);
+  void on_heartbeat_event(SimTime now);
 
   std::uint8_t node_id_;
   FrameSink sink_;
@@ -119,6 +134,9 @@ class SimulatedDrive {
   std::uint16_t tpdo_event_timer_ms_ = 0;
   std::uint8_t tpdo_map_count_ = 0;
   std::array<std::uint32_t, 8> tpdo_entries_{};
+  std::uint32_t consumer_heartbeat_ = 0;
+  std::optional<SimTime> consumer_last_seen_;  // monitoring runs once the first one arrived
+  bool consumer_error_ = false;                // a heartbeat event not yet cleared
 
   // Application area (reset by NMT reset node).
   canopen::Cia402State state_ = canopen::Cia402State::kNotReadyToSwitchOn;
@@ -139,6 +157,7 @@ class SimulatedDrive {
   SimTime last_tpdo_{};
   std::optional<std::uint16_t> last_sent_statusword_;
   unsigned sync_count_ = 0;
+  unsigned heartbeat_events_ = 0;
 };
 
 }  // namespace relay::sim_drive

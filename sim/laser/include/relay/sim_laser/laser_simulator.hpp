@@ -24,15 +24,19 @@ struct LaserSimulatorOptions {
   SensorIdentity identity;
 };
 
-// A Hokuyo UST-10LX on TCP, answering SCIP 2.0 from the world's ray caster, on the caller's
-// io_context. Several clients may connect; each has its own laser/stream state (the real sensor
-// has one, but independent sessions keep tests from interfering). The world is read, never
-// stepped: whoever owns the clock (the executable, a co-simulation) advances it.
+// A Hokuyo UST-10LX on TCP, answering SCIP 2.0 from the world's ray caster (or a scan source), on
+// the caller's io_context. Several clients may connect; each has its own laser/stream state (the
+// real sensor has one, but independent sessions keep tests from interfering). The world is read,
+// never stepped: whoever owns the clock (the executable, a co-simulation) advances it.
 class LaserSimulator {
  public:
   // Binds and listens at once; port 0 picks a free port, see port(). Throws std::runtime_error
   // naming the address when the bind fails.
   LaserSimulator(boost::asio::io_context& io, relay::sim_world::World& world, std::uint16_t port,
+                 LaserSimulatorOptions options = {});
+  // Serves whatever `source` returns (full scans, steps AMIN..AMAX), e.g. recorded scans.
+  // Throws std::invalid_argument for an empty source.
+  LaserSimulator(boost::asio::io_context& io, ScanSource source, std::uint16_t port,
                  LaserSimulatorOptions options = {});
   ~LaserSimulator();
   LaserSimulator(const LaserSimulator&) = delete;
