@@ -62,6 +62,8 @@ int run(int argc, char** argv) {
   bus_config.node_ids = config.node_ids;
   bus_config.drive.profile_acceleration_rpm_per_s = config.profile_acceleration_rpm_per_s;
   bus_config.drive.profile_deceleration_rpm_per_s = config.profile_acceleration_rpm_per_s;
+  bus_config.drive.heartbeat_consumer_timeout_ms =
+      static_cast<std::uint16_t>(config.drive_heartbeat_timeout_ms);
   canopen::DriveBus bus(io, *transport, bus_config);
   lower::DriveBusOutput output(bus);
 

@@ -25,6 +25,9 @@ LowerConfig load_lower_config(const std::filesystem::path& file) {
   c.profile_acceleration_rpm_per_s =
       j.get_double("profile_acceleration_rpm_per_s", c.profile_acceleration_rpm_per_s, 1.0, 1e6);
 
+  c.drive_heartbeat_timeout_ms =
+      j.get_int("drive_heartbeat_timeout_ms", c.drive_heartbeat_timeout_ms, 150, 60000);
+
   cli::JsonConfig limits = j.section("limits");
   c.limits.max_speed_mps = limits.get_double("max_speed_mps", c.limits.max_speed_mps, 0.0, 10.0);
   c.limits.max_wz_radps = limits.get_double("max_wz_radps", c.limits.max_wz_radps, 0.0, 20.0);

@@ -6,7 +6,8 @@ const std::vector<NamedQuery>& named_queries() {
   static const std::vector<NamedQuery> queries = {
       {"nearest-obstacle",
        "nearest valid laser return per second between --from and --to",
-       "SELECT * FROM nearest_obstacle_per_second($1::integer, $2::timestamptz, $3::timestamptz)",
+       "SELECT second, nearest_mm, step, round(angle_deg::numeric, 2) AS angle_deg, scans "
+       "FROM nearest_obstacle_per_second($1::integer, $2::timestamptz, $3::timestamptz)",
        {"robot", "from", "to"}},
       {"scan-at",
        "the scan recorded closest to --at (its ranges: scan-at-ranges)",

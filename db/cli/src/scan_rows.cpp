@@ -1,12 +1,12 @@
 #include "relay/dbcli/scan_rows.hpp"
 
-#include "relay/shared/time_text.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <random>
+
+#include "relay/shared/time_text.hpp"
 
 namespace relay::dbcli {
 

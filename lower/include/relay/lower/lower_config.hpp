@@ -24,6 +24,9 @@ struct LowerConfig {
   std::string can = "slcan:/dev/ttyACM0@500000";
   std::vector<std::uint8_t> node_ids{1, 2, 3, 4};
   double profile_acceleration_rpm_per_s = 4000.0;
+  // The drives stop by themselves (EMCY 0x8130, fault) when this daemon's CANopen heartbeat is
+  // missing this long: the daemon crashed, hung or lost the bus.
+  int drive_heartbeat_timeout_ms = 350;
   CommandLimits limits;
   mecanum::MecanumParams platform;
 };
