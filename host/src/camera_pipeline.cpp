@@ -19,7 +19,7 @@ class CameraPipeline::OutboxSink final : public perception::DetectionSink {
       outbox::DetectionRecord r;
       r.robot_id = robot_id_;
       // Frame numbers continue from what the database holds, like every other sequence.
-      r.frame_seq = frame_base_ + static_cast<std::int64_t>(d.frame_seq);
+      r.frame_seq = frame_base_ + 1 + static_cast<std::int64_t>(d.frame_seq);
       r.kind = std::string(perception::to_string(d.kind));
       if (r.frame_seq != last_frame_) {
         last_frame_ = r.frame_seq;
