@@ -58,13 +58,15 @@ void write_bar_chart(const std::filesystem::path& png, const std::vector<Bar>& b
     put_text(image, b.label, {15, y + thick / 2 + 5});
     const int x1 = x_of(b.value);
     cv::rectangle(image, {left, y}, {std::max(left + 1, x1), y + thick}, kAccent, cv::FILLED);
+    int label_x = x1 + 6;
     if (b.spread > 0) {
       const int xa = x_of(std::max(b.value - b.spread, log ? lo : 0.0));
       const int xb = x_of(b.value + b.spread);
       cv::line(image, {xa, y + thick / 2}, {xb, y + thick / 2}, kInk, 1);
       cv::line(image, {xb, y + 2}, {xb, y + thick - 2}, kInk, 1);
+      label_x = std::max(label_x, xb + 6);  // the value must not sit on its own whisker
     }
-    put_text(image, format_value(b.value), {x1 + 6, y + thick / 2 + 5}, 0.45);
+    put_text(image, format_value(b.value), {label_x, y + thick / 2 + 5}, 0.45);
   }
   save_png(image, png.string());
 }
