@@ -84,6 +84,9 @@ Verdict CommandValidator::validate(const Command& c, std::int64_t last_handled_s
                       number(limits_.max_wz_radps));
     }
     motion = kinematics_.inverse(t);
+  } else if (c.kind == kCommandKindFaultReset) {
+    AcceptedCommand reset{c, {0.0, 0.0, 0.0, 0.0}, false, 1.0, true};
+    return reset;
   } else {
     return rejected("unknown command kind \"" + c.kind + "\"");
   }

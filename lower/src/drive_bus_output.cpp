@@ -10,6 +10,12 @@ void DriveBusOutput::stop() {
   bus_.stop();
 }
 
+void DriveBusOutput::reset_faults(std::function<void(bool ok, std::string detail)> done) {
+  bus_.fault_reset([done = std::move(done)](const std::vector<canopen::DriveFault>& failures) {
+    done(failures.empty(), failures.empty() ? "drives re-enabled" : failures.front().description);
+  });
+}
+
 std::string DriveBusOutput::status() const {
   if (bus_.fault_latched()) {
     const canopen::DriveFault& f = bus_.faults().back();

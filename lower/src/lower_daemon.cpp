@@ -191,6 +191,25 @@ void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db
   last_seq_ = plan.last_seq;
   if (!plan.execute) return;
   const AcceptedCommand& cmd = *plan.execute;
+  if (cmd.fault_reset) {
+    // The wheels stay stopped; the ack waits for the drives' answer and goes out with the next
+    // poll's acks.
+    lease_deadline_.reset();
+    output_.stop();
+    const std::int64_t seq = cmd.command.seq;
+    output_.reset_faults([this, seq, received_at](bool ok, std::string detail) {
+      pending_acks_.push_back({seq, ok ? AckStatus::kExecuted : AckStatus::kRejected,
+                               ok ? detail : "fault reset failed: " + detail, received_at,
+                               ok ? std::optional(system_now()) : std::nullopt});
+      if (ok) {
+        ++counters_.executed;
+      } else {
+        ++counters_.rejected;
+      }
+      spdlog::info("seq {} fault reset: {}", seq, ok ? "drives re-enabled" : detail);
+    });
+    return;
+  }
   if (!output_.set_motor_rpm(cmd.motor_rpm)) {
     ++counters_.rejected;
     pending_acks_.push_back({cmd.command.seq, AckStatus::kRejected,

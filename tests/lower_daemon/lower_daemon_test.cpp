@@ -18,6 +18,12 @@ class RecordingOutput final : public MotionOutput {
     return accept;
   }
   void stop() override { ++stops; }
+  void reset_faults(std::function<void(bool, std::string)> done) override {
+    ++resets;
+    accept = true;
+    done(true, "drives re-enabled");
+  }
+  int resets = 0;
   std::string status() const override { return accept ? "ok" : "drive 2 fault: EMCY 0x2310"; }
 
   std::vector<std::array<double, 4>> targets;
@@ -177,6 +183,25 @@ TEST_F(LowerDaemonTest, DrivesThatCannotMoveTurnTheCommandIntoARejection) {
   EXPECT_EQ(ack_status(admin, 1, 1), "rejected");
   EXPECT_NE(std::string(admin.exec("SELECT reason FROM command_acks").text(0, 0)).find("EMCY"),
             std::string::npos);
+}
+
+TEST_F(LowerDaemonTest, AFaultResetCommandReEnablesTheDrivesAndIsAckedWhenTheyAnswer) {
+  db::Connection admin = database_.connect();
+  output_.accept = false;  // a latched fault
+  LowerDaemon daemon(io_, options(1, database_.dsn()), validator(1), output_);
+  daemon.start();
+  insert_command(admin, 1, 1, "forward", 0.2);
+  ASSERT_TRUE(run_until(io_, [&] { return ack_count(admin, 1) == 1; }));
+  EXPECT_EQ(ack_status(admin, 1, 1), "rejected");
+  admin.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind) "
+      "VALUES (1, 2, clock_timestamp() + interval '2 s', 'fault_reset')");
+  ASSERT_TRUE(run_until(io_, [&] { return ack_count(admin, 1) == 2; }));
+  EXPECT_EQ(ack_status(admin, 1, 2), "executed");
+  EXPECT_EQ(output_.resets, 1);
+  insert_command(admin, 1, 3, "forward", 0.2);
+  ASSERT_TRUE(run_until(io_, [&] { return ack_count(admin, 1) == 3; }));
+  EXPECT_EQ(ack_status(admin, 1, 3), "executed");
 }
 
 TEST_F(LowerDaemonTest, MotorFeedbackIsRecordedAsHistory) {

@@ -28,6 +28,7 @@ struct AcceptedCommand {
   std::array<double, 4> motor_rpm{};  // motor order of the Mecanum table
   bool scaled = false;                // slowed uniformly to respect the motor limit
   double scale_factor = 1.0;
+  bool fault_reset = false;  // a fault_reset command: no motion, reset the drives
 };
 
 struct RefusedCommand {

@@ -12,6 +12,7 @@ class DriveBusOutput final : public MotionOutput {
 
   bool set_motor_rpm(const std::array<double, 4>& motor_rpm) override;
   void stop() override;
+  void reset_faults(std::function<void(bool ok, std::string detail)> done) override;
   std::string status() const override;
 
  private:

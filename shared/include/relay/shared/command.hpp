@@ -36,6 +36,9 @@ struct Command {
 
 inline constexpr std::string_view kCommandKindMode = "mode";
 inline constexpr std::string_view kCommandKindTwist = "twist";
+// Clears latched drive faults (CiA 402 fault reset) and re-enables the drives; the wheels stay
+// stopped until the next motion command.
+inline constexpr std::string_view kCommandKindFaultReset = "fault_reset";
 
 // Outcome recorded in `command_acks.status`.
 enum class AckStatus { kExecuted, kRejected, kSuperseded, kExpired };
