@@ -484,6 +484,36 @@ TEST_F(DriveBusTest, DrivesFaultedByMasterLossComeBackWithTheNextBringUp) {
   drive_at({20.0, 20.0, 20.0, 20.0});
 }
 
+TEST_F(DriveBusTest, EmcySentBeforeTheResetDoesNotFailTheBringUp) {
+  // The EMCY is on the bus ahead of the NMT reset, as when every drive reports the same
+  // fault at once and the bring-up that follows starts before all of them were read. The
+  // power-on boot-ups are read first, so only the reset's boot-up can end the wait.
+  run_for(io_, std::chrono::milliseconds(10));
+  simulator_->inject_emcy(2, 0x2310);
+  const auto failures = bring_up();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_TRUE(bus_->all_enabled());
+  EXPECT_FALSE(bus_->fault_latched());
+  EXPECT_EQ(simulator_->drive(2).state(), Cia402State::kOperationEnabled);
+  EXPECT_TRUE(reported_.empty());
+}
+
+TEST_F(DriveBusTest, EmcyAfterTheBootUpFailsTheBringUp) {
+  std::optional<std::vector<DriveFault>> result;
+  bus_->bring_up([&result](const std::vector<DriveFault>& failures) { result = failures; });
+  // Node 2 has booted and is being configured: its first SDO write is on the bus.
+  ASSERT_TRUE(run_until(
+      io_, [&] { return first_sent_by_master(loop_, cob::kSdoRx + 2) < loop_.log().size(); }));
+  ASSERT_FALSE(result.has_value());
+  simulator_->inject_emcy(2, 0x2310);
+  ASSERT_TRUE(run_until(io_, [&] { return result.has_value(); }));
+  ASSERT_EQ(result->size(), 1u);
+  EXPECT_EQ(result->front().node_id, 2);
+  EXPECT_EQ(result->front().kind, DriveFault::Kind::kEmcy);
+  EXPECT_EQ(result->front().error_code, 0x2310);
+  EXPECT_TRUE(bus_->fault_latched());
+}
+
 TEST_F(DriveBusTest, DestructorOfAnOpenBusSendsZeroVelocity) {
   ASSERT_TRUE(bring_up().empty());
   drive_at({200.0, 200.0, 200.0, 200.0});

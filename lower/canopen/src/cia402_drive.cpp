@@ -529,11 +529,26 @@ void Cia402Drive::on_emcy(const EmcyMessage& message) {
                  hex(message.error_register, 2));
     return;
   }
+  if (awaiting_boot_up()) {
+    // A node sends in order, so an emergency that arrives before its boot-up message was
+    // sent before the reset: it describes the state the reset and the bring-up's fault-reset
+    // edge are about to clear. Failing the bring-up on it would make recovery from a fault
+    // that stopped all four drives depend on how fast the bus drained their EMCYs.
+    spdlog::warn("node {}: EMCY {} {} sent before the reset, ignored by the bring-up", node_id_,
+                 hex(message.error_code, 4), emcy_error_description(message.error_code));
+    return;
+  }
   raise_fault(make_fault(DriveFault::Kind::kEmcy,
                          "EMCY " + hex(message.error_code, 4) + " " +
                              std::string(emcy_error_description(message.error_code)) +
                              " (error register " + hex(message.error_register, 2) + ")",
                          message.error_code));
+}
+
+bool Cia402Drive::awaiting_boot_up() const {
+  if (!sequence_running_ || step_index_ >= steps_.size()) return false;
+  const Step& step = steps_[step_index_];
+  return step.kind == Step::Kind::kNmt && step.await_nmt == NmtState::kBootUp;
 }
 
 void Cia402Drive::arm_heartbeat_watch() {

@@ -94,6 +94,7 @@ class Cia402Drive {
   void on_tpdo1(const Tpdo1& pdo);
   void observe_statusword(std::uint16_t statusword);
   void on_emcy(const EmcyMessage& message);
+  bool awaiting_boot_up() const;
   void arm_heartbeat_watch();
   void raise_fault(DriveFault fault);
   DriveFault make_fault(DriveFault::Kind kind, std::string description,
