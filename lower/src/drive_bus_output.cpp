@@ -18,9 +18,12 @@ void DriveBusOutput::reset_faults(std::function<void(bool ok, std::string detail
 
 std::string DriveBusOutput::status() const {
   if (bus_.fault_latched()) {
-    const canopen::DriveFault& f = bus_.faults().back();
-    return "drive " + std::to_string(f.node_id) + " " + std::string(to_string(f.kind)) + ": " +
-           f.description;
+    // The first fault since the last reset is the cause; later ones are often its effects
+    // (drives that time out once the bus is gone).
+    const canopen::DriveFault& f = bus_.faults().front();
+    const std::string source =
+        f.node_id == 0 ? std::string("CAN bus") : "drive " + std::to_string(f.node_id);
+    return source + " " + std::string(to_string(f.kind)) + ": " + f.description;
   }
   if (!bus_.all_enabled()) return "drives not enabled";
   return "drives enabled";

@@ -359,6 +359,43 @@ TEST_F(DriveBusTest, TransportErrorLatchesAFault) {
   EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
 }
 
+TEST_F(DriveBusTest, UnpluggedAdapterStopsAllSendingAndFaultResetReopensIt) {
+  ASSERT_TRUE(bring_up().empty());
+  drive_at({100.0, 100.0, 100.0, 100.0});
+  loop_.master().unplug("serial port read failed: End of file");
+  ASSERT_EQ(reported_.size(), 1u);
+  EXPECT_EQ(reported_.front().kind, DriveFault::Kind::kTransport);
+  EXPECT_TRUE(bus_->transport_failed());
+  EXPECT_FALSE(bus_->heartbeat_running());
+  loop_.clear_log();
+  // The drives' timers go on (heartbeat supervision of the drives, which now see no master):
+  // nothing may be sent, and nothing may throw.
+  run_for(io_, std::chrono::milliseconds(300));
+  for (const auto& record : loop_.log()) EXPECT_FALSE(record.from_master);
+  EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
+  // The drives noticed the silent master and stopped by themselves.
+  for (std::uint8_t node : simulator_->node_ids()) {
+    EXPECT_EQ(simulator_->drive(node).state(), Cia402State::kFault) << int(node);
+  }
+
+  // Still unplugged: the reset says so and changes nothing.
+  loop_.master().refuse_open(true);
+  auto failures = fault_reset();
+  ASSERT_EQ(failures.size(), 1u);
+  EXPECT_EQ(failures.front().kind, DriveFault::Kind::kTransport);
+  EXPECT_NE(failures.front().description.find("no such device"), std::string::npos)
+      << failures.front().description;
+  EXPECT_TRUE(bus_->fault_latched());
+  // Plugged in again: reopened, brought up from the start, driving.
+  loop_.master().refuse_open(false);
+  failures = fault_reset();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  EXPECT_FALSE(bus_->transport_failed());
+  EXPECT_FALSE(bus_->fault_latched());
+  EXPECT_TRUE(bus_->heartbeat_running());
+  drive_at({30.0, 30.0, 30.0, 30.0});
+}
+
 TEST_F(DriveBusTest, PerFrameTransportErrorIsOnlyCounted) {
   ASSERT_TRUE(bring_up().empty());
   loop_.master().fail(std::make_error_code(std::errc::protocol_error), "adapter BEL for t2016...");

@@ -21,23 +21,36 @@ class LoopbackBus {
     End(LoopbackBus& bus, std::string name) : bus_(bus), name_(std::move(name)) {}
     void open(FrameHandler on_frame, ErrorHandler on_error) override {
       if (open_) throw std::runtime_error(name_ + ": already open");
+      if (refuse_open_) throw std::runtime_error(name_ + ": no such device");
       on_frame_ = std::move(on_frame);
       on_error_ = std::move(on_error);
       open_ = true;
     }
-    void send(const can::CanFrame& frame) override { bus_.carry(*this, frame); }
+    // As the real transports do: sending on a closed end is the caller's bug.
+    void send(const can::CanFrame& frame) override {
+      if (!open_) throw std::logic_error(name_ + ": send on a closed transport");
+      bus_.carry(*this, frame);
+    }
     void close() override { open_ = false; }
     std::string name() const override { return name_; }
     bool is_open() const { return open_; }
     void fail(const std::error_code& error, std::string_view what) {
       if (on_error_) on_error_(error, what);
     }
+    // A device failure as the real transports report it: closed first, then the handler.
+    void unplug(std::string_view what) {
+      open_ = false;
+      fail(std::make_error_code(std::errc::io_error), what);
+    }
+    // While set, open() fails as it does for a device that is not there.
+    void refuse_open(bool refuse) { refuse_open_ = refuse; }
 
    private:
     friend class LoopbackBus;
     LoopbackBus& bus_;
     std::string name_;
     bool open_ = false;
+    bool refuse_open_ = false;
     FrameHandler on_frame_;
     ErrorHandler on_error_;
   };

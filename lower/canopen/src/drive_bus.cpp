@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <boost/asio/post.hpp>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -13,10 +14,31 @@
 
 namespace relay::canopen {
 
+class DriveBus::DriveLink final : public can::CanTransport {
+ public:
+  explicit DriveLink(DriveBus& bus) : bus_(bus) {}
+  void open(FrameHandler, ErrorHandler) override {
+    throw std::logic_error("DriveBus: the drives do not open the transport");
+  }
+  void send(const can::CanFrame& frame) override {
+    if (bus_.transport_failed_ || bus_.closed_) {
+      ++bus_.frames_dropped_;
+      return;
+    }
+    bus_.transport_.send(frame);
+  }
+  void close() override {}
+  std::string name() const override { return bus_.transport_.name(); }
+
+ private:
+  DriveBus& bus_;
+};
+
 DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, DriveBusConfig config)
     : io_(io),
       transport_(transport),
       config_(std::move(config)),
+      link_(std::make_unique<DriveLink>(*this)),
       heartbeat_timer_(io),
       alive_(std::make_shared<int>(0)) {
   if (config_.node_ids.empty()) throw std::invalid_argument("DriveBus: no node ids configured");
@@ -54,7 +76,7 @@ DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, Dr
     drive_config.invert_direction =
         std::find(config_.inverted_nodes.begin(), config_.inverted_nodes.end(), node) !=
         config_.inverted_nodes.end();
-    auto drive = std::make_unique<Cia402Drive>(io_, transport_, node, drive_config);
+    auto drive = std::make_unique<Cia402Drive>(io_, *link_, node, drive_config);
     drive->set_fault_handler([this](const DriveFault& fault) { on_drive_fault(fault); });
     drive->set_feedback_handler([this, node](const DriveFeedback& feedback) {
       if (on_feedback_) on_feedback_(node, feedback);
@@ -89,6 +111,8 @@ void DriveBus::open() {
         if (!alive.expired()) handle_transport_error(error, what);
       });
   open_ = true;
+  closed_ = false;
+  transport_failed_ = false;
   start_heartbeat();
 }
 
@@ -96,13 +120,14 @@ void DriveBus::close() {
   stop_heartbeat();
   if (!open_) return;
   transport_.close();
+  closed_ = true;
   open_ = false;
 }
 
 void DriveBus::start_heartbeat() {
   if (heartbeat_running_ || config_.master_heartbeat_ms == 0) return;
   heartbeat_running_ = true;
-  transport_.send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
+  link_->send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
   heartbeat_timer_.expires_after(std::chrono::milliseconds(config_.master_heartbeat_ms));
   schedule_heartbeat();
 }
@@ -116,7 +141,7 @@ void DriveBus::schedule_heartbeat() {
   heartbeat_timer_.async_wait(
       [this, alive = std::weak_ptr<int>(alive_)](const boost::system::error_code& ec) {
         if (ec || alive.expired() || !heartbeat_running_) return;
-        transport_.send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
+        link_->send(make_heartbeat(config_.master_node_id, NmtState::kOperational));
         // From the previous deadline, not from now: late wake-ups do not add up and stretch
         // the period towards the drives' consumer timeout. After a longer stall, no burst.
         const auto period = std::chrono::milliseconds(config_.master_heartbeat_ms);
@@ -155,6 +180,10 @@ void DriveBus::handle_transport_error(const std::error_code& error, std::string_
     spdlog::warn("drive bus: {}: {} ({})", transport_.name(), what, error.message());
     return;
   }
+  // The transport has closed itself: nothing can be sent until it is opened again, and the
+  // drives' heartbeat consumers stop the wheels once the master heartbeat is gone.
+  transport_failed_ = true;
+  stop_heartbeat();
   DriveFault fault;
   fault.kind = DriveFault::Kind::kTransport;
   fault.node_id = 0;
@@ -202,7 +231,29 @@ void DriveBus::bring_up(Completion done) {
 }
 
 void DriveBus::fault_reset(Completion done) {
-  run_on_all(/*reset=*/true, std::move(done));
+  if (!transport_failed_) {
+    run_on_all(/*reset=*/true, std::move(done));
+    return;
+  }
+  try {
+    transport_.close();
+    open_ = false;
+    open();
+  } catch (const std::exception& e) {
+    DriveFault fault;
+    fault.kind = DriveFault::Kind::kTransport;
+    fault.description = transport_.name() + ": cannot reopen: " + e.what();
+    fault.at = std::chrono::steady_clock::now();
+    faults_.push_back(fault);
+    spdlog::error("drive bus: {}", fault.description);
+    // Asio convention: a completion never runs inside the call that started the operation.
+    boost::asio::post(io_, [done = std::move(done), fault, alive = std::weak_ptr<int>(alive_)] {
+      if (!alive.expired() && done) done({fault});
+    });
+    return;
+  }
+  spdlog::info("drive bus: {} reopened, bringing the drives up again", transport_.name());
+  run_on_all(/*reset=*/false, std::move(done));
 }
 
 bool DriveBus::all_enabled() const {

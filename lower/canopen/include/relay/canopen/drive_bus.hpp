@@ -70,6 +70,11 @@ class DriveBus {
   // and counted only, because the protocol supervision already covers a lost frame.
   void handle_transport_error(const std::error_code& error, std::string_view what);
   std::uint64_t transport_warnings() const { return transport_warnings_; }
+  // After a device failure the transport has closed itself; whatever the drives' timers still
+  // want to send (SDO retries, stops) is dropped and counted here until the next open(). The
+  // same after close().
+  bool transport_failed() const { return transport_failed_; }
+  std::uint64_t frames_dropped() const { return frames_dropped_; }
 
   // The master heartbeat on its own, for an owner that opened the transport itself. Starting
   // sends one heartbeat at once; both are idempotent; no-ops when master_heartbeat_ms is 0.
@@ -80,7 +85,9 @@ class DriveBus {
   // Brings every drive up in parallel; done receives the failures (empty on success).
   void bring_up(Completion done);
   // Clears faults on every drive that has one and re-enables it; clears the latch when all
-  // drives end up enabled. done receives the failures (empty on success).
+  // drives end up enabled. done receives the failures (empty on success). After a transport
+  // failure it first reopens the transport (a re-plugged adapter) and brings every drive up
+  // from the start; a transport that cannot be opened is the failure.
   void fault_reset(Completion done);
 
   // One target per drive, in node_ids order. Returns false (and sends nothing) unless every
@@ -105,13 +112,20 @@ class DriveBus {
   void run_on_all(bool reset, Completion done);
   void schedule_heartbeat();
 
+  // The drives' view of the transport: sends pass through while the transport works.
+  class DriveLink;
+
   boost::asio::io_context& io_;
   can::CanTransport& transport_;
   DriveBusConfig config_;
+  std::unique_ptr<DriveLink> link_;
   std::vector<std::unique_ptr<Cia402Drive>> drives_;
   std::vector<DriveFault> faults_;
   bool open_ = false;
   std::uint64_t transport_warnings_ = 0;
+  bool transport_failed_ = false;
+  bool closed_ = false;  // by close(); an owner-opened transport is never closed here
+  std::uint64_t frames_dropped_ = 0;
   boost::asio::steady_timer heartbeat_timer_;
   bool heartbeat_running_ = false;
   std::shared_ptr<int> alive_;
