@@ -1,4 +1,5 @@
-# relay-db: migrations, named history queries and the write benchmark.
+# relay-db: migrations, named history queries, the write benchmark and the latency benchmark
+# (which runs relay-lower and relay-sim-drive as processes, never links them).
 add_library(relay_db_cli
   src/table_printer.cpp
   src/named_queries.cpp
@@ -7,6 +8,10 @@ add_library(relay_db_cli
   src/migrate_command.cpp
   src/query_command.cpp
   src/bench_writes_command.cpp
+  src/can_frame_log.cpp
+  src/latency_probe.cpp
+  src/notify_round.cpp
+  src/bench_latency_command.cpp
 )
 add_library(relay::db_cli ALIAS relay_db_cli)
 target_include_directories(relay_db_cli PUBLIC

@@ -10,6 +10,7 @@ constexpr const char* kUsage =
     "  migrate           apply schema/NNN_*.sql migrations (--status lists them)\n"
     "  query NAME        run a named history query (query --list)\n"
     "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
+    "  bench latency     commit-to-CAN latency through relay-lower, NOTIFY vs polling\n"
     "every command takes --db DSN (else $RELAY_DB, else the embedded cluster), --log-level, "
     "--help\n";
 
@@ -25,10 +26,11 @@ int dispatch(const std::vector<std::string>& args) {
   if (command == "migrate") return dbcli::migrate_command(rest);
   if (command == "query") return dbcli::query_command(rest);
   if (command == "bench") {
-    if (rest.empty() || rest[0] != "writes") {
-      throw cli::UsageError("bench: the benchmark is \"bench writes\"");
-    }
-    return dbcli::bench_writes_command({rest.begin() + 1, rest.end()});
+    const std::vector<std::string> flags =
+        rest.empty() ? rest : std::vector<std::string>(rest.begin() + 1, rest.end());
+    if (!rest.empty() && rest[0] == "writes") return dbcli::bench_writes_command(flags);
+    if (!rest.empty() && rest[0] == "latency") return dbcli::bench_latency_command(flags);
+    throw cli::UsageError("bench: the benchmarks are \"bench writes\" and \"bench latency\"");
   }
   throw cli::UsageError("unknown command \"" + command + "\" (relay-db --help)");
 }

@@ -1,5 +1,6 @@
 #include "relay/lower/command_store.hpp"
 
+#include "relay/db/command_sql.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/shared/time_text.hpp"
@@ -27,13 +28,7 @@ CommandStore::CommandStore(db::Connection& conn, std::int32_t robot_id)
 void CommandStore::prepare() {
   conn_.prepare("lower_last_seq",
                 "SELECT coalesce(max(seq), 0) FROM command_acks WHERE robot_id = $1");
-  // Times travel as integer microseconds since the epoch: exact and cheap to parse.
-  conn_.prepare("lower_fetch",
-                "SELECT seq, (extract(epoch FROM issued_at) * 1000000)::bigint, "
-                "(extract(epoch FROM expires_at) * 1000000)::bigint, kind, coalesce(mode, ''), "
-                "speed_mps, vx_mps, vy_mps, wz_radps, coalesce(rule, ''), "
-                "(extract(epoch FROM clock_timestamp()) * 1000000)::bigint "
-                "FROM commands WHERE robot_id = $1 AND seq > $2 ORDER BY seq LIMIT $3");
+  conn_.prepare("lower_fetch", db::kFetchCommandsSql);
   conn_.prepare("lower_ack",
                 "INSERT INTO command_acks (robot_id, seq, status, reason, received_at, "
                 "executed_at) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT DO NOTHING");

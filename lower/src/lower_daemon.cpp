@@ -5,6 +5,7 @@
 
 #include <boost/asio/post.hpp>
 
+#include "relay/db/command_sql.hpp"
 #include "relay/shared/time_text.hpp"
 
 namespace relay::lower {
@@ -82,7 +83,7 @@ bool LowerDaemon::ensure_connected() {
     const std::int64_t acked = store_->last_handled_seq();
     if (acked > last_seq_) last_seq_ = acked;
     if (options_.notify) {
-      conn_->listen("relay_commands");
+      conn_->listen(db::kCommandsChannel);
       arm_notify();
     }
     spdlog::info("connected to {} as {}; last handled seq {}", conn_->redacted_dsn(), conn_->user(),

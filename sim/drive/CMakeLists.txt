@@ -7,6 +7,7 @@ add_library(relay_sim_drive
   src/pty_link.cpp
   src/slcan_pty_bridge.cpp
   src/sim_drive_options.cpp
+  src/frame_log.cpp
 )
 add_library(relay::sim_drive ALIAS relay_sim_drive)
 target_include_directories(relay_sim_drive PUBLIC

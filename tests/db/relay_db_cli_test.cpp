@@ -31,8 +31,11 @@ TEST(RelayDbCli, RejectsUnknownFlagsAndBadValuesWithOneLineAndExit2) {
         std::string("bench writes --methods bogus"), std::string("bench writes --psql maybe"),
         std::string("bench writes --transmissions 2 --paper1-transmissions 3"),
         std::string("bench reads"), std::string("query command-latency --format xml"),
-        std::string("migrate --log-level loud"), std::string("query command-latency --robot seven"),
-        std::string("nonsense"), std::string("")}) {
+        std::string("bench latency --count 0"), std::string("bench latency --count lots"),
+        std::string("bench latency --modes warp"), std::string("bench latency --robot-id 0"),
+        std::string("bench latency --frobnicate"), std::string("migrate --log-level loud"),
+        std::string("query command-latency --robot seven"), std::string("nonsense"),
+        std::string("")}) {
     const auto r = relay_db(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
     EXPECT_EQ(line_count(r.output), 1) << args << ": " << r.output;

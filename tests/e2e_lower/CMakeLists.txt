@@ -1,12 +1,11 @@
 # End-to-end tests of the robot side: the real relay-lower and relay-sim-drive binaries, an
 # SLCAN adapter emulated on a pseudo-terminal, and a fresh migrated database per test.
 add_library(relay_e2e_lower_support STATIC
-  child_process.cpp
   lower_rig.cpp
   command_latency.cpp
 )
 target_include_directories(relay_e2e_lower_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(relay_e2e_lower_support PUBLIC relay::db relay::shared)
+target_link_libraries(relay_e2e_lower_support PUBLIC relay::db relay::shared relay::cli)
 target_compile_definitions(relay_e2e_lower_support PUBLIC
   RELAY_LOWER_BINARY="$<TARGET_FILE:relay-lower>"
   RELAY_SIM_DRIVE_BINARY="$<TARGET_FILE:relay-sim-drive>")
@@ -15,6 +14,7 @@ add_dependencies(relay_e2e_lower_support relay-lower relay-sim-drive)
 add_executable(e2e_lower_tests e2e_lower_test.cpp)
 target_link_libraries(e2e_lower_tests PRIVATE relay_e2e_lower_support relay_test_database
   relay::mecanum relay::shared GTest::gtest_main)
-add_dependencies(e2e_lower_tests relay-lower relay-sim-drive)
+add_dependencies(e2e_lower_tests relay-lower relay-sim-drive relay-db)
+target_compile_definitions(e2e_lower_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay-db>")
 gtest_discover_tests(e2e_lower_tests TEST_PREFIX "e2e_lower_" DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 LABELS e2e)

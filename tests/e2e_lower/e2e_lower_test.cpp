@@ -9,12 +9,14 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 #include <vector>
 
 #include "command_latency.hpp"
 #include "lower_rig.hpp"
+#include "process.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/mecanum/mecanum_kinematics.hpp"
 #include "relay/shared/movement_mode.hpp"
@@ -275,6 +277,58 @@ TEST_F(DriveFaultEndToEnd, SilentDriveHeartbeatTimeoutStopsTheOthersAndRejects) 
   run_fault_scenario({"--silent", "3@4"}, 3, std::nullopt, "heartbeat");
 }
 
+void insert_fault_reset(db::Connection& conn, std::int64_t seq) {
+  conn.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind) "
+      "VALUES ($1, $2, clock_timestamp() + interval '3 s', 'fault_reset')",
+      db::Params().add(kRobot).add(seq));
+}
+
+TEST_F(LowerEndToEnd, UnpluggedAdapterStopsTheRobotAndAFaultResetReconnectsIt) {
+  rig_.start_simulator();
+  rig_.start_lower();
+  insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9500));
+  const auto first = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->status, "executed") << first->reason;
+
+  // The USB-CAN adapter goes away: its serial line ends.
+  rig_.simulator()->terminate();
+  ASSERT_TRUE(rig_.lower()->wait_for_output("stopping all drives", kAckLimit))
+      << rig_.lower()->output();
+  std::this_thread::sleep_for(milliseconds(500));
+  ASSERT_TRUE(rig_.lower()->running()) << rig_.lower()->output();
+
+  insert_mode_command(conn_, kRobot, 2, "forward", 0.2, milliseconds(3000));
+  auto ack = wait_for_ack(conn_, kRobot, 2, kAckLimit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->status, "rejected");
+  EXPECT_NE(ack->reason.find("transport"), std::string::npos) << ack->reason;
+
+  // A reset while the adapter is still missing says why it failed.
+  insert_fault_reset(conn_, 3);
+  ack = wait_for_ack(conn_, kRobot, 3, kAckLimit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->status, "rejected");
+  EXPECT_NE(ack->reason.find("cannot reopen"), std::string::npos) << ack->reason;
+
+  // Plugged in again: the next reset reopens it and brings the drives up from the start.
+  rig_.start_simulator();
+  insert_fault_reset(conn_, 4);
+  ack = wait_for_ack(conn_, kRobot, 4, kAckLimit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->status, "executed") << ack->reason << "\n" << rig_.lower()->output();
+  const TimePoint since = now();
+  insert_mode_command(conn_, kRobot, 5, "forward", 0.2, milliseconds(3000));
+  ack = wait_for_ack(conn_, kRobot, 5, kAckLimit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->status, "executed") << ack->reason;
+  const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
+  EXPECT_TRUE(
+      wait_for_wheels(conn_, kRobot, forward, tolerance_for(forward), since, kWheelLimit).reached);
+  EXPECT_EQ(rig_.stop_lower(), 0) << rig_.lower()->output();
+}
+
 TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   rig_.start_simulator();
   rig_.start_lower();
@@ -382,6 +436,74 @@ TEST_F(LowerEndToEnd, CommitToCanLatencyWithAndWithoutNotify) {
     EXPECT_EQ(rig_.stop_lower(), 0);
     options.first_seq += options.count;
   }
+}
+
+std::vector<std::vector<std::string>> csv_rows(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::size_t start = 0;
+    for (std::size_t comma; (comma = line.find(',', start)) != std::string::npos;
+         start = comma + 1) {
+      fields.push_back(line.substr(start, comma - start));
+    }
+    fields.push_back(line.substr(start));
+    rows.push_back(std::move(fields));
+  }
+  return rows;
+}
+
+TEST(RelayDbBenchLatency, MeasuresEveryCommandInEveryModeAndWritesCsvAndPng) {
+  testing::TestDatabase database;
+  const auto out =
+      std::filesystem::temp_directory_path() / ("relay_bench_latency_" + testing::unique_suffix());
+  const std::string flags = " --db '" + database.dsn() + "' --out '" + out.string() +
+                            "' --lower-bin " + RELAY_LOWER_BINARY + " --sim-drive-bin " +
+                            RELAY_SIM_DRIVE_BINARY;
+  const auto r =
+      testing::run_process(std::string(RELAY_DB_BINARY) + " bench latency --count 20" + flags);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("notify: p50 "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("x the bare round's p50"), std::string::npos) << r.output;
+
+  const auto summary = csv_rows(out / "summary.csv");
+  ASSERT_EQ(summary.size(), 4u);  // header and one row per mode
+  EXPECT_EQ(summary[1][0], "notify");
+  EXPECT_EQ(summary[2][0], "poll");
+  EXPECT_EQ(summary[3][0], "bare");
+  for (std::size_t i = 1; i < summary.size(); ++i) EXPECT_EQ(summary[i][1], "20");
+  const auto samples = csv_rows(out / "samples.csv");
+  ASSERT_EQ(samples.size(), 1u + 3u * 20u);
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    ASSERT_EQ(samples[i].size(), 5u);
+    if (samples[i][0] == "bare") continue;
+    // A matched frame for every robot command, stamped by the simulated adapter.
+    EXPECT_FALSE(samples[i][3].empty()) << "sample " << i;
+  }
+  for (const char* png :
+       {"latency-notify.png", "latency-poll.png", "latency-bare.png", "latency.png"}) {
+    EXPECT_GT(std::filesystem::file_size(out / png), 1000u) << png;
+  }
+  // Every robot command was executed once; the bare round's robot has no acks.
+  db::Connection conn = database.connect();
+  EXPECT_EQ(conn.exec("SELECT count(*) FROM command_acks WHERE robot_id = 9000 AND status = "
+                      "'executed'")
+                .int64(0, 0),
+            40);
+  EXPECT_EQ(conn.exec("SELECT count(*) FROM commands WHERE robot_id = 9001").int64(0, 0), 20);
+  EXPECT_EQ(conn.exec("SELECT count(*) FROM command_acks WHERE robot_id = 9001").int64(0, 0), 0);
+  std::filesystem::remove_all(out);
+}
+
+TEST(RelayDbBenchLatency, MissingDaemonBinaryIsExit1WithOneLine) {
+  const auto r =
+      testing::run_process(std::string(RELAY_DB_BINARY) +
+                           " bench latency --count 5 --lower-bin /nonexistent/relay-lower");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/relay-lower"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -10,11 +10,13 @@
 #include <string_view>
 #include <vector>
 
-#include "child_process.hpp"
+#include "relay/cli/child_process.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/shared/command.hpp"
 
 namespace relay::e2e {
+
+using cli::ChildProcess;
 
 // The robot's lower computer on one machine: relay-sim-drive emulating the USB-CAN adapter on
 // a pseudo-terminal in a private directory, and relay-lower on that adapter and a database.

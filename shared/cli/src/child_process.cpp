@@ -1,4 +1,4 @@
-#include "child_process.hpp"
+#include "relay/cli/child_process.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -14,7 +14,7 @@
 
 extern char** environ;
 
-namespace relay::e2e {
+namespace relay::cli {
 
 namespace {
 
@@ -115,4 +115,4 @@ std::string ChildProcess::command_line() const {
   return line;
 }
 
-}  // namespace relay::e2e
+}  // namespace relay::cli

@@ -71,6 +71,7 @@ void DriveSimulator::schedule_tick() {
 }
 
 void DriveSimulator::receive(const can::CanFrame& frame) {
+  if (receive_tap_) receive_tap_(frame);
   const auto now = std::chrono::steady_clock::now();
   for (auto& drive : drives_) drive->receive(frame, now);
 }

@@ -15,6 +15,7 @@
 
 #include "relay/can/transport_factory.hpp"
 #include "relay/sim_drive/drive_simulator.hpp"
+#include "relay/sim_drive/frame_log.hpp"
 #include "relay/sim_drive/sim_drive_options.hpp"
 #include "relay/sim_drive/slcan_pty_bridge.hpp"
 
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> silent_texts;
   std::vector<std::string> sdo_abort_texts;
   std::string tx_ack;
+  std::string frame_log_path;
   std::string log_level;
 
   po::options_description options("relay-sim-drive options");
@@ -63,6 +65,8 @@ int main(int argc, char** argv) {
       "NODE:INDEX:SUB:CODE (hex): abort every SDO access to that object (repeatable)")(
       "tx-ack", po::value(&tx_ack)->default_value("z"),
       "adapter reply to a transmitted frame: z (Lawicel z/Z) or cr (bare carriage return)")(
+      "frame-log", po::value(&frame_log_path),
+      "append every frame the drives receive to this CSV, stamped with the wall clock in us")(
       "log-level", po::value(&log_level)->default_value("info"), "trace|debug|info|warn|error");
 
   po::variables_map vm;
@@ -89,6 +93,9 @@ int main(int argc, char** argv) {
     if (heartbeat_ms > 0xFFFF) return usage_error("--heartbeat-ms must be 0..65535");
     if (accel_rpm_per_s == 0) return usage_error("--accel-rpm-per-s must be > 0");
     if (tx_ack != "z" && tx_ack != "cr") return usage_error("--tx-ack must be z or cr");
+    if (vm.count("frame-log") && frame_log_path.empty()) {
+      return usage_error("--frame-log needs a path");
+    }
     config.node_ids = sim_drive::parse_node_list(nodes_text);
     config.drive.heartbeat_ms = static_cast<std::uint16_t>(heartbeat_ms);
     config.drive.profile_acceleration = accel_rpm_per_s;
@@ -105,6 +112,12 @@ int main(int argc, char** argv) {
   boost::asio::io_context io;
   try {
     sim_drive::DriveSimulator simulator(io, config);
+    std::optional<sim_drive::FrameLog> frame_log;
+    if (!frame_log_path.empty()) {
+      frame_log.emplace(frame_log_path);
+      simulator.set_receive_tap(
+          [&frame_log](const can::CanFrame& frame) { frame_log->write(frame); });
+    }
     auto check_node = [&config](std::uint8_t node, const char* flag) {
       for (std::uint8_t known : config.node_ids) {
         if (known == node) return;

@@ -10,5 +10,6 @@ namespace relay::dbcli {
 int migrate_command(const std::vector<std::string>& args);
 int query_command(const std::vector<std::string>& args);
 int bench_writes_command(const std::vector<std::string>& args);
+int bench_latency_command(const std::vector<std::string>& args);
 
 }  // namespace relay::dbcli

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-namespace relay::e2e {
+namespace relay::cli {
 
-// One program started with posix_spawn, its stdout and stderr going to a log file, so a test
-// can wait for a line it prints, stop it with SIGTERM like an init system would, and see its
-// exit status. The destructor kills what is still running, so a failing test leaves nothing.
+// One program started with posix_spawn, its stdout and stderr going to a log file, so a test or
+// a benchmark can wait for a line it prints, stop it with SIGTERM like an init system would, and
+// see its exit status. The destructor kills what is still running, so a failure leaves nothing.
 class ChildProcess {
  public:
   // Throws std::runtime_error when the program cannot be started.
@@ -47,4 +47,4 @@ class ChildProcess {
   std::optional<int> exit_code_;
 };
 
-}  // namespace relay::e2e
+}  // namespace relay::cli

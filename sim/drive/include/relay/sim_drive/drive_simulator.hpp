@@ -30,6 +30,9 @@ class DriveSimulator {
 
   // Where the drives' frames go (a transport, the SLCAN adapter emulation, a test).
   void set_output(FrameSink sink) { output_ = std::move(sink); }
+  // Sees every frame receive() is given, before the drives act on it: the bus as a witness
+  // (relay-sim-drive --frame-log).
+  void set_receive_tap(FrameSink tap) { receive_tap_ = std::move(tap); }
   // Opens the transport, feeds its frames to the drives and sends theirs through it.
   void attach(can::CanTransport& transport);
 
@@ -60,6 +63,7 @@ class DriveSimulator {
   DriveSimulatorConfig config_;
   std::vector<std::unique_ptr<SimulatedDrive>> drives_;
   FrameSink output_;
+  FrameSink receive_tap_;
   boost::asio::steady_timer tick_timer_;
   std::vector<std::unique_ptr<boost::asio::steady_timer>> delayed_;
   bool running_ = false;

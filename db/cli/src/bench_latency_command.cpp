@@ -1,0 +1,336 @@
+// relay-db bench latency: commit-to-CAN latency of the whole robot side. The benchmark commits
+// command rows as the host would, relay-lower (started here) picks them up by NOTIFY or by its
+// 100 ms poll, and relay-sim-drive (started here, the USB-CAN adapter on a pseudo-terminal)
+// stamps each CAN frame as it arrives. Beside it, the bare libpq round that is the floor.
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "relay/cli/child_process.hpp"
+#include "relay/cli/cli.hpp"
+#include "relay/db/connection.hpp"
+#include "relay/db/dsn.hpp"
+#include "relay/dbcli/can_frame_log.hpp"
+#include "relay/dbcli/commands.hpp"
+#include "relay/dbcli/latency_probe.hpp"
+#include "relay/dbcli/notify_round.hpp"
+#include "relay/dbcli/table_printer.hpp"
+#include "relay/report/bar_chart.hpp"
+#include "relay/report/histogram.hpp"
+#include "relay/shared/summary_stats.hpp"
+
+namespace relay::dbcli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+
+constexpr milliseconds kStartLimit{15000};
+constexpr milliseconds kAckLimit{3000};
+constexpr milliseconds kProbeTtl{2000};
+
+struct ModeRun {
+  std::string mode;  // notify, poll, bare
+  std::string description;
+  std::vector<double> latency_ms;
+  SummaryStats stats;
+};
+
+struct ProbeRecord {
+  std::int64_t seq = 0;
+  std::int64_t start_us = 0;
+  std::int64_t commit_us = 0;
+  std::string status;
+};
+
+std::string fixed(double v, int digits) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+
+bool is_executable(const fs::path& p) {
+  return !p.empty() && fs::is_regular_file(p) && ::access(p.c_str(), X_OK) == 0;
+}
+
+// An explicit path must be right; otherwise next to relay-db (installed), then where the
+// build tree puts it, then $PATH.
+fs::path find_program(const std::string& name, const std::optional<std::string>& given,
+                      const fs::path& build_tree_relative) {
+  if (given) {
+    if (!is_executable(*given)) throw std::runtime_error(*given + " is not an executable");
+    return *given;
+  }
+  std::error_code ec;
+  const fs::path self_dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  if (!ec) {
+    if (is_executable(self_dir / name)) return self_dir / name;
+    const fs::path built = (self_dir / build_tree_relative).lexically_normal();
+    if (is_executable(built)) return built;
+  }
+  if (const char* path = std::getenv("PATH")) {
+    for (const std::string& dir : cli::split_list(path, ':')) {
+      if (is_executable(fs::path(dir) / name)) return fs::path(dir) / name;
+    }
+  }
+  throw std::runtime_error(name + " not found next to relay-db, in the build tree or on PATH (" +
+                           "give --" + (name == "relay-lower" ? "lower-bin" : "sim-drive-bin") +
+                           ")");
+}
+
+std::optional<std::string> ack_status(db::Connection& conn, std::int32_t robot, std::int64_t seq) {
+  db::Result r = conn.exec("SELECT status FROM command_acks WHERE robot_id = $1 AND seq = $2",
+                           db::Params().add(robot).add(seq));
+  if (r.rows() == 0) return std::nullopt;
+  return std::string(r.text(0, 0));
+}
+
+// One mode against a freshly started relay-lower and simulator: commands one at a time, each
+// after the previous one's ack and a random pause, so commits fall at every phase of the poll.
+ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int32_t robot,
+                       const fs::path& lower_bin, const fs::path& sim_bin, const fs::path& work,
+                       std::ostream& samples_csv) {
+  const std::string mode = notify ? "notify" : "poll";
+  const fs::path pty = work / ("slcan-" + mode);
+  const fs::path frames_file = work / ("frames-" + mode + ".csv");
+  std::error_code ignored;
+  fs::remove(pty, ignored);
+  cli::ChildProcess sim({sim_bin.string(), "--pty", pty.string(), "--frame-log",
+                         frames_file.string(), "--log-level", "warn"},
+                        work / ("relay-sim-drive-" + mode + ".log"));
+  if (!sim.wait_for_output("SLCAN adapter on", kStartLimit)) {
+    throw std::runtime_error("relay-sim-drive did not start: " + db::one_line(sim.output()));
+  }
+  std::vector<std::string> lower_argv{
+      lower_bin.string(),   "--can", "slcan:" + pty.string(), "--db", dsn, "--robot-id",
+      std::to_string(robot)};
+  if (!notify) lower_argv.push_back("--no-notify");
+  cli::ChildProcess lower(lower_argv, work / ("relay-lower-" + mode + ".log"));
+  if (!lower.wait_for_output("drives enabled", kStartLimit) ||
+      !lower.wait_for_output("last handled seq", kStartLimit)) {
+    throw std::runtime_error("relay-lower did not come up (see " + lower.log_file().string() +
+                             "): " + db::one_line(lower.output()));
+  }
+
+  db::Connection writer(dsn);
+  const std::int64_t first_seq = next_free_seq(writer, robot);
+  std::mt19937 random(static_cast<unsigned>(first_seq));
+  // Poll mode: a pause spread over one whole poll period; NOTIFY: a short one.
+  std::uniform_int_distribution<int> pause_us(0, notify ? 10'000 : 100'000);
+  std::vector<ProbeRecord> probes;
+  for (int i = 0; i < count; ++i) {
+    std::this_thread::sleep_for(std::chrono::microseconds(pause_us(random)));
+    ProbeRecord p;
+    p.seq = first_seq + i;
+    p.start_us = wall_clock_us();
+    p.commit_us = insert_probe_command(writer, robot, p.seq, i, kProbeTtl);
+    const auto deadline = std::chrono::steady_clock::now() + kAckLimit;
+    std::optional<std::string> status;
+    while (!(status = ack_status(writer, robot, p.seq)) &&
+           std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    if (!status) {
+      throw std::runtime_error(mode + ": no ack for seq " + std::to_string(p.seq) + " within " +
+                               std::to_string(kAckLimit.count()) + " ms (see " +
+                               lower.log_file().string() + ")");
+    }
+    if (*status != "executed") {
+      throw std::runtime_error(mode + ": seq " + std::to_string(p.seq) + " was acked " + *status +
+                               ", not executed (see " + lower.log_file().string() + ")");
+    }
+    p.status = *status;
+    probes.push_back(p);
+    if ((i + 1) % 100 == 0 || i + 1 == count) {
+      spdlog::info("{}: {}/{} commands", mode, i + 1, count);
+    }
+  }
+  // relay-lower first, so its last frames reach a simulator that is still there.
+  if (const int rc = lower.terminate(); rc != 0) {
+    throw std::runtime_error("relay-lower exited " + std::to_string(rc) + " (see " +
+                             lower.log_file().string() + ")");
+  }
+  sim.terminate();
+
+  std::vector<std::int64_t> starts;
+  for (const ProbeRecord& p : probes) starts.push_back(p.start_us);
+  const auto matched =
+      match_target_changes(starts, target_change_times_us(read_can_frame_log(frames_file)));
+  ModeRun run{mode,
+              notify ? "relay-lower woken by NOTIFY, 100 ms poll as the fallback"
+                     : "relay-lower polling every 100 ms (--no-notify, the paper's way)",
+              {},
+              {}};
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    if (!matched[i]) {
+      throw std::runtime_error(mode + ": no new wheel target on the bus for seq " +
+                               std::to_string(probes[i].seq) + " (frame log " +
+                               frames_file.string() + ")");
+    }
+    const double ms = static_cast<double>(*matched[i] - probes[i].commit_us) / 1000.0;
+    run.latency_ms.push_back(ms);
+    samples_csv << mode << "," << probes[i].seq << "," << probes[i].commit_us << "," << *matched[i]
+                << "," << fixed(ms, 3) << "\n";
+  }
+  run.stats = summarize(run.latency_ms);
+  return run;
+}
+
+}  // namespace
+
+int bench_latency_command(const std::vector<std::string>& args) {
+  namespace po = cli::po;
+  po::options_description options("relay-db bench latency [options]");
+  options.add_options()("db", po::value<std::string>(),
+                        "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
+      "count", po::value<int>()->default_value(500), "commands per mode")(
+      "modes", po::value<std::string>()->default_value("all"),
+      "comma-separated: notify, poll, bare (bare libpq NOTIFY round), or all")(
+      "robot-id", po::value<int>()->default_value(9000),
+      "robot id of the probe commands; the bare round uses the next id")(
+      "out", po::value<std::string>()->default_value("out/bench-latency"),
+      "directory for the CSV, the PNGs and the daemons' logs")(
+      "lower-bin", po::value<std::string>(), "relay-lower to run (default: found automatically)")(
+      "sim-drive-bin", po::value<std::string>(),
+      "relay-sim-drive to run (default: found automatically)");
+  cli::add_common_options(options);
+  const po::variables_map vm = cli::parse(options, args);
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return cli::kExitOk;
+  }
+  cli::apply_log_level(vm);
+  const int count = vm["count"].as<int>();
+  if (count < 1 || count > 100000) throw cli::UsageError("--count must be between 1 and 100000");
+  const int robot = vm["robot-id"].as<int>();
+  if (robot < 1 || robot == std::numeric_limits<int>::max()) {
+    throw cli::UsageError("--robot-id must be between 1 and 2147483646");
+  }
+  std::vector<std::string> modes = cli::split_list(vm["modes"].as<std::string>());
+  if (modes.size() == 1 && modes[0] == "all") modes = {"notify", "poll", "bare"};
+  if (modes.empty()) throw cli::UsageError("--modes: no mode named");
+  for (const std::string& m : modes) {
+    if (m != "notify" && m != "poll" && m != "bare") {
+      throw cli::UsageError("--modes: unknown mode \"" + m + "\" (known: notify, poll, bare)");
+    }
+  }
+  const bool needs_robot = std::find_if(modes.begin(), modes.end(), [](const std::string& m) {
+                             return m != "bare";
+                           }) != modes.end();
+  auto optional_flag = [&vm](const char* name) {
+    return vm.count(name) ? std::optional(vm[name].as<std::string>()) : std::nullopt;
+  };
+  fs::path lower_bin, sim_bin;
+  if (needs_robot) {
+    lower_bin = find_program("relay-lower", optional_flag("lower-bin"), "../../lower/relay-lower");
+    sim_bin = find_program("relay-sim-drive", optional_flag("sim-drive-bin"),
+                           "../../sim/drive/relay-sim-drive");
+  }
+  const fs::path out_dir = vm["out"].as<std::string>();
+  const fs::path work = out_dir / "run";
+  fs::create_directories(work);
+
+  const std::string dsn = db::resolve_dsn(optional_flag("db"));
+  {
+    db::Connection check(dsn);
+    if (check.exec("SELECT to_regclass('public.command_acks') IS NOT NULL").text(0, 0) != "t") {
+      throw std::runtime_error("the database has no command tables: run relay-db migrate first");
+    }
+    const std::string host =
+        check.host().starts_with("/") ? "Unix socket " + check.host() : "TCP " + check.host();
+    std::cout << "latency benchmark: " << count << " commands per mode, server "
+              << check.server_version() / 10000 << " via " << host
+              << ", synchronous_commit=" << check.exec("SHOW synchronous_commit").text(0, 0)
+              << "\n";
+  }
+
+  std::ofstream samples_csv(out_dir / "samples.csv");
+  samples_csv << "mode,seq,commit_us,arrived_us,latency_ms\n";
+  std::vector<ModeRun> runs;
+  for (const std::string& m : modes) {
+    if (m == "bare") {
+      NotifyRoundOptions o;
+      o.robot_id = robot + 1;
+      o.count = count;
+      ModeRun run{"bare",
+                  "bare libpq: COMMIT on one connection, NOTIFY wakes a second, which fetches",
+                  measure_notify_rounds(dsn, o),
+                  {}};
+      for (std::size_t i = 0; i < run.latency_ms.size(); ++i) {
+        samples_csv << "bare," << i + 1 << ",,," << fixed(run.latency_ms[i], 3) << "\n";
+      }
+      run.stats = summarize(run.latency_ms);
+      spdlog::info("bare: {} rounds", count);
+      runs.push_back(std::move(run));
+    } else {
+      runs.push_back(
+          run_robot_mode(dsn, m == "notify", count, robot, lower_bin, sim_bin, work, samples_csv));
+    }
+  }
+
+  std::vector<std::string> header = {"mode", "n", "p50_ms", "p90_ms", "p99_ms", "max_ms", "what"};
+  std::vector<std::vector<std::string>> table;
+  for (const ModeRun& r : runs) {
+    table.push_back({r.mode, std::to_string(r.stats.count), fixed(r.stats.median, 3),
+                     fixed(r.stats.p90, 3), fixed(r.stats.p99, 3), fixed(r.stats.max, 3),
+                     r.description});
+  }
+  std::cout << "commit-to-CAN latency: from the writer's COMMIT returning to the frame with the "
+               "new wheel target arriving at the USB-CAN adapter\n";
+  print_rows(std::cout, header, table, OutputFormat::kTable);
+  {
+    std::ofstream summary(out_dir / "summary.csv");
+    print_rows(summary, header, table, OutputFormat::kCsv);
+  }
+  const ModeRun* notify = nullptr;
+  const ModeRun* bare = nullptr;
+  for (const ModeRun& r : runs) {
+    if (r.mode == "notify") notify = &r;
+    if (r.mode == "bare") bare = &r;
+  }
+  if (notify != nullptr) {
+    std::cout << "notify: p50 " << fixed(notify->stats.median, 3)
+              << " ms (target <= 1 ms: " << (notify->stats.median <= 1.0 ? "met" : "missed")
+              << "), p99 " << fixed(notify->stats.p99, 3)
+              << " ms (target <= 5 ms: " << (notify->stats.p99 <= 5.0 ? "met" : "missed") << ")";
+    if (bare != nullptr) {
+      const double ratio = notify->stats.median / bare->stats.median;
+      std::cout << ", " << fixed(ratio, 2) << "x the bare round's p50 of "
+                << fixed(bare->stats.median, 3)
+                << " ms (target <= 1.5x: " << (ratio <= 1.5 ? "met" : "missed") << ")";
+    }
+    std::cout << "; the paper's robot waited up to 100 ms\n";
+  }
+
+  std::vector<report::Bar> bars;
+  for (const ModeRun& r : runs) {
+    report::write_histogram(
+        out_dir / ("latency-" + r.mode + ".png"), r.latency_ms,
+        {"Commit-to-CAN latency, " + r.description + " (n=" + std::to_string(r.stats.count) + ")",
+         "milliseconds", 50, 1000, 500});
+    bars.push_back({r.mode + " p50", r.stats.median, 0.0});
+    bars.push_back({r.mode + " p99", r.stats.p99, 0.0});
+  }
+  report::write_bar_chart(out_dir / "latency.png", bars,
+                          {"Commit-to-CAN latency, median and 99th percentile of " +
+                               std::to_string(count) + " commands",
+                           "milliseconds", true});
+  std::cout << "wrote " << (out_dir / "summary.csv").string() << ", "
+            << (out_dir / "samples.csv").string() << ", latency-*.png and latency.png in "
+            << out_dir.string() << "\n";
+  return cli::kExitOk;
+}
+
+}  // namespace relay::dbcli
