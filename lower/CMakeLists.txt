@@ -9,12 +9,13 @@ add_library(relay_lower
   src/drive_bus_output.cpp
   src/lower_config.cpp
   src/lower_daemon.cpp
+  src/record_writer.cpp
 )
 add_library(relay::lower ALIAS relay_lower)
 target_include_directories(relay_lower PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(relay_lower PUBLIC relay::shared relay::db relay::mecanum relay::canopen
-  relay::cli Boost::headers PRIVATE spdlog::spdlog)
+  relay::cli Boost::headers Threads::Threads PRIVATE spdlog::spdlog)
 
 add_executable(relay-lower relay_lower_main.cpp)
 target_link_libraries(relay-lower PRIVATE relay::lower relay::can relay::canopen relay::cli spdlog::spdlog)

@@ -13,9 +13,6 @@ namespace relay::lower {
 namespace {
 
 constexpr std::chrono::milliseconds kWatchdogPeriod{20};
-// Bounded so a flapping database cannot make the robot hold unbounded history in memory;
-// feedback is history, not safety, and the oldest goes first.
-constexpr std::size_t kMaxPendingFeedback = 4000;
 
 TimePoint system_now() {
   return now_us();
@@ -40,6 +37,7 @@ LowerDaemon::~LowerDaemon() {
 
 void LowerDaemon::start() {
   running_ = true;
+  if (!records_) records_.emplace(options_.dsn, options_.robot_id);
   last_db_ok_ = std::chrono::steady_clock::now();
   schedule_poll(std::chrono::milliseconds(0));
   on_watchdog();
@@ -58,12 +56,10 @@ void LowerDaemon::stop() {
     notify_socket_.reset();
   }
   output_.stop();
-  try {
-    flush_acks();
-    if (store_) store_->write_feedback(pending_feedback_);
-  } catch (const db::DbError& e) {
-    spdlog::warn("on shutdown: {}", e.what());
-  }
+  flush_acks();
+  hand_over_feedback();
+  // The wheels are stopped already; what the robot did is stored before it goes.
+  records_.reset();
 }
 
 void LowerDaemon::schedule_poll(std::chrono::milliseconds delay) {
@@ -232,8 +228,8 @@ void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db
 }
 
 void LowerDaemon::flush_acks() {
-  if (pending_acks_.empty() || !store_) return;
-  store_->write_acks(pending_acks_);
+  if (pending_acks_.empty() || !records_) return;
+  records_->add_acks(std::move(pending_acks_));
   pending_acks_.clear();
 }
 
@@ -272,26 +268,18 @@ void LowerDaemon::record_feedback(int wheel, double velocity_rpm, std::optional<
   }
 }
 
-void LowerDaemon::flush_feedback() {
+void LowerDaemon::hand_over_feedback() {
   for (auto& latest : latest_feedback_) {
     if (latest) pending_feedback_.push_back(std::move(*latest));
     latest.reset();
   }
-  if (pending_feedback_.size() > kMaxPendingFeedback) {
-    pending_feedback_.erase(pending_feedback_.begin(),
-                            pending_feedback_.end() - static_cast<long>(kMaxPendingFeedback));
-  }
-  if (store_ && !pending_feedback_.empty()) {
-    try {
-      store_->write_feedback(pending_feedback_);
-      pending_feedback_.clear();
-    } catch (const db::ConnectionError& e) {
-      drop_connection(e.what());
-    } catch (const db::DbError& e) {
-      spdlog::error("motor feedback: {}", e.what());
-      pending_feedback_.clear();  // a row the server refuses would block every later one
-    }
-  }
+  if (pending_feedback_.empty() || !records_) return;
+  records_->add_feedback(std::move(pending_feedback_));
+  pending_feedback_.clear();
+}
+
+void LowerDaemon::flush_feedback() {
+  hand_over_feedback();
   feedback_timer_.expires_after(options_.feedback_period);
   feedback_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (!ec && running_) flush_feedback();

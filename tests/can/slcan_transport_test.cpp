@@ -250,9 +250,57 @@ TEST_F(SlcanTransportTest, SendsFramesInQueueOrder) {
   ASSERT_TRUE(run_until([&] { return adapter.line_count() == 4 + sent.size(); }));
   const auto lines = adapter.lines();
   for (std::size_t i = 0; i < sent.size(); ++i) EXPECT_EQ(lines[4 + i], line_of(sent[i]));
-  // Stop-and-wait: each line after the first was sent only once the previous one was acknowledged,
-  // and none of those acknowledgements was taken for an error.
+  // Every acknowledgement was matched to a line; none was taken for an error.
   EXPECT_TRUE(errors_.empty());
+}
+
+TEST_F(SlcanTransportTest, NoMoreThanTheWindowGoesAheadOfTheReplies) {
+  // An adapter that never acknowledges frames: the window fills and the rest waits.
+  ScriptedAdapter adapter([](const slcan::AdapterCommand& command) {
+    return command.kind == slcan::AdapterCommand::Kind::kTransmit
+               ? std::string()
+               : ScriptedAdapter::well_behaved(command);
+  });
+  SlcanOptions options;
+  options.reply_timeout = 1000ms;
+  options.max_in_flight = 3;
+  SlcanTransport transport(io_, adapter.device(), options);
+  open(transport);
+  for (std::uint8_t i = 0; i < 5; ++i) transport.send(frame(0x601 + i, 0x40));
+  ASSERT_TRUE(run_until([&] { return adapter.line_count() == 4 + 3; }));
+  // Well within the reply timeout: nothing has released the window.
+  io_.restart();
+  io_.run_for(100ms);
+  EXPECT_EQ(adapter.line_count(), 4u + 3u);
+  EXPECT_TRUE(errors_.empty());
+  // The oldest reply times out: the three unanswered lines are reported, the other two go.
+  ASSERT_TRUE(run_until([&] { return adapter.line_count() == 4 + 5; }));
+  ASSERT_EQ(errors_.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(errors_[i].ec, std::make_error_code(std::errc::timed_out));
+    EXPECT_THAT(errors_[i].what,
+                HasSubstr("no reply to '" +
+                          line_of(frame(static_cast<std::uint32_t>(0x601 + i), 0x40)) + "'"));
+  }
+}
+
+TEST_F(SlcanTransportTest, BelInsideABurstNamesTheLineItRejects) {
+  ScriptedAdapter adapter([](const slcan::AdapterCommand& command) {
+    if (command.kind == slcan::AdapterCommand::Kind::kTransmit && command.frame.id == 0x203) {
+      return std::string(slcan::kErrorReply);
+    }
+    return ScriptedAdapter::well_behaved(command);
+  });
+  SlcanTransport transport(io_, adapter.device());
+  open(transport);
+  for (std::uint32_t id : {0x201u, 0x202u, 0x203u, 0x204u}) transport.send(frame(id, 0x0F));
+  ASSERT_TRUE(run_until([&] { return adapter.line_count() == 4 + 4 && !errors_.empty(); }));
+  // Let the last replies arrive: none of them may be taken for another error.
+  io_.restart();
+  io_.run_for(50ms);
+  ASSERT_EQ(errors_.size(), 1u);
+  EXPECT_EQ(errors_[0].ec, std::make_error_code(std::errc::protocol_error));
+  EXPECT_THAT(errors_[0].what, HasSubstr("adapter rejected '" + line_of(frame(0x203, 0x0F)) + "'"));
 }
 
 TEST_F(SlcanTransportTest, CloseStillSendsTheQueuedFramesBeforeClosingTheChannel) {

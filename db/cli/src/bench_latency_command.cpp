@@ -40,6 +40,8 @@ using std::chrono::milliseconds;
 constexpr milliseconds kStartLimit{15000};
 constexpr milliseconds kAckLimit{3000};
 constexpr milliseconds kProbeTtl{2000};
+constexpr milliseconds kFirstAckLook{5};
+constexpr milliseconds kAckLookPeriod{5};
 
 struct ModeRun {
   std::string mode;  // notify, poll, bare
@@ -136,11 +138,14 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
     p.seq = first_seq + i;
     p.start_us = wall_clock_us();
     p.commit_us = insert_probe_command(writer, robot, p.seq, i, kProbeTtl);
+    // The ack is looked for gently: a query every few hundred microseconds would compete with
+    // relay-lower's own fetch for the server and these two cores, and be measured as latency.
     const auto deadline = std::chrono::steady_clock::now() + kAckLimit;
     std::optional<std::string> status;
+    std::this_thread::sleep_for(kFirstAckLook);
     while (!(status = ack_status(writer, robot, p.seq)) &&
            std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::this_thread::sleep_for(kAckLookPeriod);
     }
     if (!status) {
       throw std::runtime_error(mode + ": no ack for seq " + std::to_string(p.seq) + " within " +

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio/buffer.hpp>
 #include <boost/asio/write.hpp>
 #include <cerrno>
@@ -171,7 +172,8 @@ void SlcanTransport::close() {
   port_.close(ignored);
   queue_.clear();
   writing_ = false;
-  awaiting_reply_ = false;
+  awaiting_.clear();
+  write_buffer_.clear();
   splitter_.reset();
   spdlog::info("{}: closed", name());
 }
@@ -185,7 +187,7 @@ bool SlcanTransport::drain_blocking(Clock::time_point deadline) {
   // asio writes speculatively, so an in-flight line whose handler has not run yet is complete.
   std::string out;
   for (const std::string& line : queue_) out += line;
-  std::size_t expected_replies = queue_.size() + (awaiting_reply_ ? 1 : 0);
+  std::size_t expected_replies = queue_.size() + awaiting_.size();
   const std::size_t queued = queue_.size();
   queue_.clear();
 
@@ -225,29 +227,22 @@ bool SlcanTransport::drain_blocking(Clock::time_point deadline) {
 }
 
 void SlcanTransport::pump() {
-  // One line at a time: a second async_write must not start while in_flight_ is being written.
-  if (writing_ || awaiting_reply_ || queue_.empty() || !port_.is_open()) return;
-  in_flight_ = std::move(queue_.front());
-  queue_.pop_front();
-  writing_ = true;
-
-  if (options_.adapter_replies) {
-    awaiting_reply_ = true;
-    const std::uint64_t sequence = ++in_flight_sequence_;
-    // The timer covers write and reply: a reply can be read before the write handler runs.
-    reply_timer_.expires_after(options_.reply_timeout);
-    reply_timer_.async_wait([this, alive = std::weak_ptr<int>(lifetime_),
-                             sequence](const boost::system::error_code& ec) {
-      if (alive.expired() || ec || !awaiting_reply_ || sequence != in_flight_sequence_) return;
-      awaiting_reply_ = false;
-      report(std::make_error_code(std::errc::timed_out),
-             name() + ": no reply to '" + printable(in_flight_) + "' within " +
-                 std::to_string(options_.reply_timeout.count()) + " ms");
-      pump();
-    });
+  // One async_write at a time; it carries every queued line the in-flight window allows.
+  if (writing_ || queue_.empty() || !port_.is_open()) return;
+  const std::size_t window = std::max<std::size_t>(options_.max_in_flight, 1);
+  if (options_.adapter_replies && awaiting_.size() >= window) return;
+  write_buffer_.clear();
+  while (!queue_.empty() && (!options_.adapter_replies || awaiting_.size() < window)) {
+    write_buffer_ += queue_.front();
+    last_sent_ = queue_.front();
+    if (options_.adapter_replies) awaiting_.push_back(std::move(queue_.front()));
+    queue_.pop_front();
   }
+  writing_ = true;
+  // The timer covers write and reply: a reply can be read before the write handler runs.
+  if (options_.adapter_replies && awaiting_.size() == 1) arm_reply_timer();
 
-  boost::asio::async_write(port_, boost::asio::buffer(in_flight_),
+  boost::asio::async_write(port_, boost::asio::buffer(write_buffer_),
                            [this, alive = std::weak_ptr<int>(lifetime_)](
                                const boost::system::error_code& ec, std::size_t) {
                              if (alive.expired() || ec == boost::asio::error::operation_aborted)
@@ -260,6 +255,27 @@ void SlcanTransport::pump() {
                              }
                              pump();
                            });
+}
+
+// Runs for the oldest line awaiting its reply; each reply re-arms it for the next one.
+void SlcanTransport::arm_reply_timer() {
+  const std::uint64_t sequence = ++reply_sequence_;
+  reply_timer_.expires_after(options_.reply_timeout);
+  reply_timer_.async_wait(
+      [this, alive = std::weak_ptr<int>(lifetime_), sequence](const boost::system::error_code& ec) {
+        if (alive.expired() || ec || awaiting_.empty() || sequence != reply_sequence_) return;
+        // A reply that never came makes every later one unattributable: all lines awaiting a
+        // reply are reported, and the replies that may still arrive count as unsolicited.
+        std::deque<std::string> unanswered;
+        unanswered.swap(awaiting_);
+        for (const std::string& line : unanswered) {
+          report(std::make_error_code(std::errc::timed_out),
+                 name() + ": no reply to '" + printable(line) + "' within " +
+                     std::to_string(options_.reply_timeout.count()) + " ms");
+          if (!port_.is_open()) return;  // a handler closed the transport
+        }
+        pump();
+      });
 }
 
 void SlcanTransport::start_read() {
@@ -294,33 +310,40 @@ void SlcanTransport::handle_line(const slcan::Line& line) {
       if (on_frame_) on_frame_(reply.value.frame.frame);
       return;
     case Kind::kError:
-      if (!awaiting_reply_) {
+      if (awaiting_.empty()) {
         // Without replies expected, a BEL cannot be matched to the line it rejects.
         report(std::make_error_code(std::errc::protocol_error),
                name() + ": unsolicited error (BEL) from adapter" +
-                   (in_flight_.empty() ? std::string()
-                                       : " (last line sent: '" + printable(in_flight_) + "')"));
+                   (last_sent_.empty() ? std::string()
+                                       : " (last line sent: '" + printable(last_sent_) + "')"));
         return;
       }
-      complete_in_flight(true);
+      complete_oldest(true);
       return;
     default:
-      if (!awaiting_reply_) {
+      if (awaiting_.empty()) {
         spdlog::debug("{}: unsolicited reply '{}' from adapter", name(), line.text);
         return;
       }
-      complete_in_flight(false);
+      complete_oldest(false);
       return;
   }
 }
 
-void SlcanTransport::complete_in_flight(bool rejected) {
-  awaiting_reply_ = false;
-  reply_timer_.cancel();
+void SlcanTransport::complete_oldest(bool rejected) {
+  const std::string line = std::move(awaiting_.front());
+  awaiting_.pop_front();
+  if (awaiting_.empty()) {
+    ++reply_sequence_;
+    reply_timer_.cancel();
+  } else {
+    arm_reply_timer();
+  }
   if (rejected) {
     report(std::make_error_code(std::errc::protocol_error),
-           name() + ": adapter rejected '" + printable(in_flight_) +
+           name() + ": adapter rejected '" + printable(line) +
                "' (BEL reply: bus off, tx buffer full, or channel closed)");
+    if (!port_.is_open()) return;
   }
   pump();
 }

@@ -15,6 +15,7 @@
 #include "relay/lower/command_store.hpp"
 #include "relay/lower/command_validator.hpp"
 #include "relay/lower/motion_output.hpp"
+#include "relay/lower/record_writer.hpp"
 
 namespace relay::lower {
 
@@ -41,7 +42,8 @@ struct LowerCounters {
 // The lower computer's loop on one io_context: poll the robot's commands every poll_period (and
 // at once when a NOTIFY arrives), validate, drive the newest valid one, ack every row, record
 // motor feedback, and stop the wheels when the running command's lease expires or the database
-// has not answered for db_timeout.
+// has not answered for db_timeout. Acks and feedback are stored by a RecordWriter, so no
+// commit ever runs on this loop.
 class LowerDaemon {
  public:
   LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options, CommandValidator validator,
@@ -74,6 +76,7 @@ class LowerDaemon {
   void flush_acks();
   void on_watchdog();
   void flush_feedback();
+  void hand_over_feedback();
 
   boost::asio::io_context& io_;
   LowerDaemonOptions options_;
@@ -85,8 +88,9 @@ class LowerDaemon {
   std::optional<boost::asio::posix::stream_descriptor> notify_socket_;
 
   std::optional<db::Connection> conn_;
-  std::optional<CommandStore> store_;
-  std::int64_t last_seq_ = -1;  // unknown until the first successful connection
+  std::optional<CommandStore> store_;    // the fetch path: this thread, LISTEN, no commits
+  std::optional<RecordWriter> records_;  // acks and feedback: their own thread and connection
+  std::int64_t last_seq_ = -1;           // unknown until the first successful connection
   std::vector<AckRow> pending_acks_;
   std::vector<FeedbackRow> pending_feedback_;
   std::array<std::optional<FeedbackRow>, 4> latest_feedback_;

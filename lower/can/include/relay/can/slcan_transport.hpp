@@ -26,11 +26,16 @@ struct SlcanOptions {
   // firmware): lines then go out back to back, nothing is awaited or timed out, and a BEL that
   // does arrive is reported without knowing which line it rejects.
   bool adapter_replies = true;
+  // Lines sent ahead of their replies. The adapter answers in order, so each reply (and each
+  // BEL) is still matched to its own line; a burst of wheel targets then leaves in one write
+  // instead of one round trip per drive. 1 is strict stop-and-wait.
+  std::size_t max_in_flight = 8;
 };
 
 // A Lawicel-protocol USB-CAN adapter (CANUSB, CAN232, USBtin, CANable slcan firmware, ...) on a
-// serial port. Every line sent waits for its reply before the next goes out: this keeps frames in
-// order and lets an adapter's BEL be attributed to the exact line it rejected.
+// serial port. Frames go out in order, up to max_in_flight of them ahead of the adapter's
+// replies, which come back in the same order: an adapter's BEL is attributed to the exact line
+// it rejected.
 class SlcanTransport final : public CanTransport {
  public:
   SlcanTransport(boost::asio::io_context& io, std::string device, SlcanOptions options = {});
@@ -61,7 +66,8 @@ class SlcanTransport final : public CanTransport {
   void pump();
   void start_read();
   void handle_line(const slcan::Line& line);
-  void complete_in_flight(bool rejected);
+  void complete_oldest(bool rejected);
+  void arm_reply_timer();
   void report(const std::error_code& ec, const std::string& what);
   void fail(const std::error_code& ec, const std::string& what);
 
@@ -73,11 +79,12 @@ class SlcanTransport final : public CanTransport {
   ErrorHandler on_error_;
   slcan::LineSplitter splitter_;
   std::array<char, 512> read_buffer_{};
-  std::deque<std::string> queue_;
-  std::string in_flight_;        // the line awaiting its reply
-  bool writing_ = false;         // an async_write of in_flight_ is outstanding
-  bool awaiting_reply_ = false;  // in_flight_ was sent and its reply has not arrived
-  std::uint64_t in_flight_sequence_ = 0;
+  std::deque<std::string> queue_;     // accepted by send(), not written yet
+  std::string write_buffer_;          // the lines of the outstanding async_write
+  bool writing_ = false;              // an async_write of write_buffer_ is outstanding
+  std::deque<std::string> awaiting_;  // written (or being written), reply not arrived, oldest first
+  std::string last_sent_;             // for messages about replies nothing was waiting for
+  std::uint64_t reply_sequence_ = 0;  // tells a stale reply timer from the current one
   // Completion handlers hold a weak_ptr to this so that none touches a destroyed transport.
   std::shared_ptr<int> lifetime_ = std::make_shared<int>(0);
 };

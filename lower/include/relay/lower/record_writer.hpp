@@ -1,0 +1,68 @@
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "relay/lower/command_store.hpp"
+
+namespace relay::lower {
+
+struct RecordWriterOptions {
+  // Feedback is history, not safety: past this many waiting rows the oldest are dropped
+  // (counted) so a long outage cannot exhaust the robot's memory. Acks are never dropped.
+  std::size_t max_pending_feedback = 4000;
+  std::chrono::milliseconds retry_initial{50};
+  std::chrono::milliseconds retry_max{1000};
+};
+
+struct RecordWriterStats {
+  std::int64_t acks_written = 0;
+  std::int64_t feedback_written = 0;
+  std::int64_t feedback_dropped = 0;
+  std::int64_t errors = 0;
+};
+
+// Stores the robot's acks and motor feedback on a thread and a connection of its own. A commit
+// waits for the server's WAL flush (milliseconds, and more on a busy disk); on the CAN loop that
+// wait would delay the next command and the master heartbeat the drives supervise. Acks go
+// first, in the order they were added, and are retried until stored (the insert is idempotent);
+// during an outage everything waits here and the writer reconnects with backoff.
+class RecordWriter {
+ public:
+  RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options = {});
+  // flush() with a short limit, then stops the thread; what is still waiting is logged.
+  ~RecordWriter();
+  RecordWriter(const RecordWriter&) = delete;
+  RecordWriter& operator=(const RecordWriter&) = delete;
+
+  void add_acks(std::vector<AckRow> acks);
+  void add_feedback(std::vector<FeedbackRow> rows);
+  // Waits until everything added so far is stored; false when `limit` passed first.
+  bool flush(std::chrono::milliseconds limit);
+  RecordWriterStats stats() const;
+
+ private:
+  void run();
+
+  std::string dsn_;
+  std::int32_t robot_id_;
+  RecordWriterOptions options_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::condition_variable idle_;
+  std::deque<AckRow> acks_;
+  std::deque<FeedbackRow> feedback_;
+  bool busy_ = false;  // the thread holds a batch it has not stored yet
+  bool stop_ = false;
+  RecordWriterStats stats_;
+  std::thread thread_;
+};
+
+}  // namespace relay::lower

@@ -1,0 +1,145 @@
+#include "relay/lower/record_writer.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <optional>
+
+#include "relay/db/connection.hpp"
+#include "relay/db/error.hpp"
+
+namespace relay::lower {
+
+RecordWriter::RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options)
+    : dsn_(std::move(dsn)), robot_id_(robot_id), options_(options), thread_([this] { run(); }) {}
+
+RecordWriter::~RecordWriter() {
+  if (!flush(std::chrono::milliseconds(2000))) {
+    std::lock_guard lock(mutex_);
+    spdlog::warn("records: stopping with {} ack(s) and {} feedback row(s) not stored", acks_.size(),
+                 feedback_.size());
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+void RecordWriter::add_acks(std::vector<AckRow> acks) {
+  if (acks.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    for (AckRow& a : acks) acks_.push_back(std::move(a));
+  }
+  wake_.notify_one();
+}
+
+void RecordWriter::add_feedback(std::vector<FeedbackRow> rows) {
+  if (rows.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    for (FeedbackRow& f : rows) feedback_.push_back(std::move(f));
+    while (feedback_.size() > options_.max_pending_feedback) {
+      feedback_.pop_front();
+      ++stats_.feedback_dropped;
+    }
+  }
+  wake_.notify_one();
+}
+
+bool RecordWriter::flush(std::chrono::milliseconds limit) {
+  std::unique_lock lock(mutex_);
+  return idle_.wait_for(lock, limit,
+                        [this] { return acks_.empty() && feedback_.empty() && !busy_; });
+}
+
+RecordWriterStats RecordWriter::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+void RecordWriter::run() {
+  std::optional<db::Connection> conn;
+  std::optional<CommandStore> store;
+  auto retry_delay = options_.retry_initial;
+  std::unique_lock lock(mutex_);
+  while (true) {
+    wake_.wait(lock, [this] { return stop_ || !acks_.empty() || !feedback_.empty(); });
+    if (stop_) return;
+    std::vector<AckRow> acks(std::make_move_iterator(acks_.begin()),
+                             std::make_move_iterator(acks_.end()));
+    std::vector<FeedbackRow> feedback(std::make_move_iterator(feedback_.begin()),
+                                      std::make_move_iterator(feedback_.end()));
+    acks_.clear();
+    feedback_.clear();
+    busy_ = true;
+    lock.unlock();
+
+    std::optional<std::string> failure;
+    std::int64_t acks_stored = 0;
+    std::int64_t feedback_stored = 0;
+    std::int64_t feedback_refused = 0;
+    try {
+      if (!conn || !conn->ok()) {
+        store.reset();
+        conn.emplace(dsn_);
+        store.emplace(*conn, robot_id_);
+      }
+      store->write_acks(acks);
+      acks_stored = static_cast<std::int64_t>(acks.size());
+      acks.clear();
+      try {
+        store->write_feedback(feedback);
+        feedback_stored = static_cast<std::int64_t>(feedback.size());
+      } catch (const db::ConnectionError&) {
+        throw;
+      } catch (const db::DbError& e) {
+        // Refused by the server (a constraint, privileges): retrying it would block every
+        // later row, and feedback is history, so this batch goes.
+        spdlog::error("records: motor feedback refused, {} row(s) dropped: {}", feedback.size(),
+                      e.what());
+        feedback_refused = static_cast<std::int64_t>(feedback.size());
+      }
+      feedback.clear();
+    } catch (const db::ConnectionError& e) {
+      failure = e.what();
+      store.reset();
+      conn.reset();
+    } catch (const db::DbError& e) {
+      // An ack the server refuses is retried: the robot must not lose one, and the error is
+      // logged every time so the misconfiguration is seen.
+      failure = e.what();
+    }
+
+    lock.lock();
+    stats_.acks_written += acks_stored;
+    stats_.feedback_written += feedback_stored;
+    stats_.feedback_dropped += feedback_refused;
+    busy_ = false;
+    if (!failure) {
+      retry_delay = options_.retry_initial;
+      idle_.notify_all();
+      continue;
+    }
+    ++stats_.errors;
+    // What failed goes back in front of what arrived meanwhile, in its original order.
+    acks_.insert(acks_.begin(), std::make_move_iterator(acks.begin()),
+                 std::make_move_iterator(acks.end()));
+    feedback_.insert(feedback_.begin(), std::make_move_iterator(feedback.begin()),
+                     std::make_move_iterator(feedback.end()));
+    while (feedback_.size() > options_.max_pending_feedback) {
+      feedback_.pop_front();
+      ++stats_.feedback_dropped;
+    }
+    spdlog::warn("records: {} ({} ack(s) waiting, retrying in {} ms)", *failure, acks_.size(),
+                 retry_delay.count());
+    idle_.notify_all();
+    wake_.wait_for(lock, retry_delay, [this] { return stop_; });
+    if (stop_) return;
+    retry_delay = std::min(retry_delay * 2, options_.retry_max);
+  }
+}
+
+}  // namespace relay::lower

@@ -1,0 +1,95 @@
+// RecordWriter stores acks and motor feedback off the CAN loop: in order, once each, and
+// across a server outage, against a real PostgreSQL server.
+#include "relay/lower/record_writer.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
+
+#include "relay/db/migrator.hpp"
+#include "relay/shared/time_text.hpp"
+#include "test_database.hpp"
+
+namespace relay::lower {
+namespace {
+
+using std::chrono::milliseconds;
+
+void insert_commands(db::Connection& conn, std::int32_t robot, int count) {
+  for (int seq = 1; seq <= count; ++seq) {
+    conn.exec(
+        "INSERT INTO commands (robot_id, seq, expires_at, kind, mode) "
+        "VALUES ($1, $2, clock_timestamp() + interval '1 s', 'mode', 'stop')",
+        db::Params().add(robot).add(static_cast<std::int64_t>(seq)));
+  }
+}
+
+AckRow ack(std::int64_t seq) {
+  return {seq, AckStatus::kExecuted, "", now_us(), now_us()};
+}
+
+// Rows of one wheel are keyed by time: each gets its own millisecond.
+FeedbackRow feedback(int wheel, double rpm) {
+  static int offset_ms = 0;
+  return {
+      now_us() + std::chrono::milliseconds(++offset_ms), wheel, rpm, rpm, 0x0637, std::nullopt, ""};
+}
+
+TEST(RecordWriter, StoresAcksOnceEachAndFeedbackInTheBackground) {
+  spdlog::set_level(spdlog::level::warn);
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  insert_commands(admin, 3, 5);
+  RecordWriter writer(database.dsn(), 3);
+  writer.add_acks({ack(1), ack(2)});
+  writer.add_acks({ack(3), ack(2)});  // a repeated ack (a retried batch) is not stored twice
+  writer.add_feedback({feedback(1, 10.0), feedback(2, 20.0)});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(admin.exec("SELECT count(*) FROM command_acks WHERE robot_id = 3").int64(0, 0), 3);
+  EXPECT_EQ(admin.exec("SELECT count(*), sum(velocity_rpm) FROM motor_feedback WHERE robot_id = 3")
+                .text(0, 1),
+            "30");
+  const RecordWriterStats stats = writer.stats();
+  EXPECT_EQ(stats.acks_written, 4);  // rows handed to the server; one was a no-op there
+  EXPECT_EQ(stats.feedback_written, 2);
+  EXPECT_EQ(stats.errors, 0);
+}
+
+TEST(RecordWriter, KeepsEveryAckThroughAServerOutageAndBoundsTheFeedback) {
+  spdlog::set_level(spdlog::level::err);
+  testing::PrivateCluster cluster;
+  {
+    db::Connection c(cluster.dsn());
+    db::Migrator(RELAY_SCHEMA_DIR_FOR_TESTS).migrate(c);
+    insert_commands(c, 1, 6);
+  }
+  RecordWriterOptions options;
+  options.max_pending_feedback = 3;
+  RecordWriter writer(cluster.dsn(), 1, options);
+  writer.add_acks({ack(1)});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+
+  ASSERT_EQ(cluster.run("stop"), 0);
+  writer.add_acks({ack(2), ack(3)});
+  for (int i = 0; i < 5; ++i) writer.add_feedback({feedback(1, 100.0 + i)});
+  // Nothing can be stored now, and nothing is lost for it.
+  EXPECT_FALSE(writer.flush(milliseconds(300)));
+  EXPECT_GE(writer.stats().errors, 1);
+  writer.add_acks({ack(4)});
+  ASSERT_EQ(cluster.run("start"), 0);
+  ASSERT_TRUE(writer.flush(milliseconds(15000)));
+
+  db::Connection admin(cluster.dsn());
+  EXPECT_EQ(
+      admin.exec("SELECT string_agg(seq::text, ',' ORDER BY seq) FROM command_acks").text(0, 0),
+      "1,2,3,4");
+  // The three newest feedback rows survived the bound; the two oldest were dropped, counted.
+  EXPECT_EQ(admin
+                .exec("SELECT string_agg(velocity_rpm::text, ',' ORDER BY velocity_rpm) FROM "
+                      "motor_feedback")
+                .text(0, 0),
+            "102,103,104");
+  EXPECT_EQ(writer.stats().feedback_dropped, 2);
+}
+
+}  // namespace
+}  // namespace relay::lower
