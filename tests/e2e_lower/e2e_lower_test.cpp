@@ -465,22 +465,32 @@ TEST(RelayDbBenchLatency, MeasuresEveryCommandInEveryModeAndWritesCsvAndPng) {
   const auto r =
       testing::run_process(std::string(RELAY_DB_BINARY) + " bench latency --count 20" + flags);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("notify: p50 "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("notify, frame leaving relay-lower: p50 "), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("x the bare round's p50"), std::string::npos) << r.output;
 
+  // Header, then per robot mode the frame sent and the frame at the adapter, then bare.
   const auto summary = csv_rows(out / "summary.csv");
-  ASSERT_EQ(summary.size(), 4u);  // header and one row per mode
-  EXPECT_EQ(summary[1][0], "notify");
-  EXPECT_EQ(summary[2][0], "poll");
-  EXPECT_EQ(summary[3][0], "bare");
-  for (std::size_t i = 1; i < summary.size(); ++i) EXPECT_EQ(summary[i][1], "20");
+  ASSERT_EQ(summary.size(), 6u);
+  const std::vector<std::pair<std::string, std::string>> rows = {{"notify", "frame sent"},
+                                                                 {"notify", "frame at adapter"},
+                                                                 {"poll", "frame sent"},
+                                                                 {"poll", "frame at adapter"},
+                                                                 {"bare", "row fetched"}};
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(summary[i + 1][0], rows[i].first);
+    EXPECT_EQ(summary[i + 1][1], rows[i].second);
+    EXPECT_EQ(summary[i + 1][2], "20");
+  }
   const auto samples = csv_rows(out / "samples.csv");
   ASSERT_EQ(samples.size(), 1u + 3u * 20u);
   for (std::size_t i = 1; i < samples.size(); ++i) {
-    ASSERT_EQ(samples[i].size(), 5u);
+    ASSERT_EQ(samples[i].size(), 7u);
     if (samples[i][0] == "bare") continue;
-    // A matched frame for every robot command, stamped by the simulated adapter.
+    // Each robot command was sent by relay-lower and its frame stamped by the adapter. (No
+    // order between the two stamps: two processes on two cores take them.)
     EXPECT_FALSE(samples[i][3].empty()) << "sample " << i;
+    EXPECT_FALSE(samples[i][5].empty()) << "sample " << i;
   }
   for (const char* png :
        {"latency-notify.png", "latency-poll.png", "latency-bare.png", "latency.png"}) {

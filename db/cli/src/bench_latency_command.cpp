@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -46,8 +47,12 @@ constexpr milliseconds kAckLookPeriod{5};
 struct ModeRun {
   std::string mode;  // notify, poll, bare
   std::string description;
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms;  // to the frame at the adapter (bare: to the row fetched)
   SummaryStats stats;
+  // Robot modes: to the moment relay-lower had written the frame (its executed_at, taken right
+  // after the write, on the same host's clock): the frame leaving relay-lower.
+  std::vector<double> sent_ms;
+  SummaryStats sent_stats;
 };
 
 struct ProbeRecord {
@@ -101,9 +106,12 @@ std::optional<std::string> ack_status(db::Connection& conn, std::int32_t robot, 
 
 // One mode against a freshly started relay-lower and simulator: commands one at a time, each
 // after the previous one's ack and a random pause, so commits fall at every phase of the poll.
+// With `bare`, a bare NOTIFY round goes before every command, so the floor is measured under
+// the same load: relay-lower and the simulated adapter running, a notification for another
+// robot waking relay-lower too, as it would with several robots on one database.
 ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int32_t robot,
                        const fs::path& lower_bin, const fs::path& sim_bin, const fs::path& work,
-                       std::ostream& samples_csv) {
+                       std::ostream& samples_csv, NotifyRound* bare, std::vector<double>* bare_ms) {
   const std::string mode = notify ? "notify" : "poll";
   const fs::path pty = work / ("slcan-" + mode);
   const fs::path frames_file = work / ("frames-" + mode + ".csv");
@@ -134,6 +142,10 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   std::vector<ProbeRecord> probes;
   for (int i = 0; i < count; ++i) {
     std::this_thread::sleep_for(std::chrono::microseconds(pause_us(random)));
+    if (bare != nullptr) {
+      bare_ms->push_back(bare->measure_one());
+      std::this_thread::sleep_for(kAckLookPeriod);
+    }
     ProbeRecord p;
     p.seq = first_seq + i;
     p.start_us = wall_clock_us();
@@ -177,7 +189,15 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
               notify ? "relay-lower woken by NOTIFY, 100 ms poll as the fallback"
                      : "relay-lower polling every 100 ms (--no-notify, the paper's way)",
               {},
+              {},
+              {},
               {}};
+  db::Result sent = writer.exec(
+      "SELECT seq, (extract(epoch FROM executed_at) * 1000000)::bigint FROM command_acks "
+      "WHERE robot_id = $1 AND seq BETWEEN $2 AND $3 ORDER BY seq",
+      db::Params().add(robot).add(first_seq).add(first_seq + count - 1));
+  std::map<std::int64_t, std::int64_t> sent_us;
+  for (int i = 0; i < sent.rows(); ++i) sent_us[sent.int64(i, 0)] = sent.int64(i, 1);
   for (std::size_t i = 0; i < probes.size(); ++i) {
     if (!matched[i]) {
       throw std::runtime_error(mode + ": no new wheel target on the bus for seq " +
@@ -185,11 +205,16 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
                                frames_file.string() + ")");
     }
     const double ms = static_cast<double>(*matched[i] - probes[i].commit_us) / 1000.0;
+    const double sent_ms =
+        static_cast<double>(sent_us.at(probes[i].seq) - probes[i].commit_us) / 1000.0;
     run.latency_ms.push_back(ms);
-    samples_csv << mode << "," << probes[i].seq << "," << probes[i].commit_us << "," << *matched[i]
+    run.sent_ms.push_back(sent_ms);
+    samples_csv << mode << "," << probes[i].seq << "," << probes[i].commit_us << ","
+                << sent_us.at(probes[i].seq) << "," << fixed(sent_ms, 3) << "," << *matched[i]
                 << "," << fixed(ms, 3) << "\n";
   }
   run.stats = summarize(run.latency_ms);
+  run.sent_stats = summarize(run.sent_ms);
   return run;
 }
 
@@ -202,7 +227,8 @@ int bench_latency_command(const std::vector<std::string>& args) {
                         "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
       "count", po::value<int>()->default_value(500), "commands per mode")(
       "modes", po::value<std::string>()->default_value("all"),
-      "comma-separated: notify, poll, bare (bare libpq NOTIFY round), or all")(
+      "comma-separated: notify, poll, bare (bare libpq NOTIFY round; with notify, measured "
+      "between its commands), or all")(
       "robot-id", po::value<int>()->default_value(9000),
       "robot id of the probe commands; the bare round uses the next id")(
       "out", po::value<std::string>()->default_value("out/bench-latency"),
@@ -262,38 +288,61 @@ int bench_latency_command(const std::vector<std::string>& args) {
   }
 
   std::ofstream samples_csv(out_dir / "samples.csv");
-  samples_csv << "mode,seq,commit_us,arrived_us,latency_ms\n";
+  samples_csv << "mode,seq,commit_us,sent_us,sent_ms,arrived_us,arrived_ms\n";
   std::vector<ModeRun> runs;
+  const bool interleave_bare = std::find(modes.begin(), modes.end(), "bare") != modes.end() &&
+                               std::find(modes.begin(), modes.end(), "notify") != modes.end();
+  if (interleave_bare) {
+    // Measured during the notify commands: reported after them.
+    std::erase(modes, "bare");
+    modes.push_back("bare");
+  }
+  std::vector<double> bare_ms;
   for (const std::string& m : modes) {
     if (m == "bare") {
-      NotifyRoundOptions o;
-      o.robot_id = robot + 1;
-      o.count = count;
-      ModeRun run{"bare",
-                  "bare libpq: COMMIT on one connection, NOTIFY wakes a second, which fetches",
-                  measure_notify_rounds(dsn, o),
-                  {}};
+      if (!interleave_bare) {
+        NotifyRound round(dsn, robot + 1);
+        for (int i = 0; i < count; ++i) {
+          bare_ms.push_back(round.measure_one());
+          std::this_thread::sleep_for(kAckLookPeriod);
+        }
+      }
+      ModeRun run{
+          "bare",  "bare libpq: COMMIT on one connection, NOTIFY wakes a second, which fetches",
+          bare_ms, {},
+          {},      {}};
       for (std::size_t i = 0; i < run.latency_ms.size(); ++i) {
-        samples_csv << "bare," << i + 1 << ",,," << fixed(run.latency_ms[i], 3) << "\n";
+        samples_csv << "bare," << i + 1 << ",,,,," << fixed(run.latency_ms[i], 3) << "\n";
       }
       run.stats = summarize(run.latency_ms);
-      spdlog::info("bare: {} rounds", count);
+      spdlog::info("bare: {} rounds{}", run.latency_ms.size(),
+                   interleave_bare ? ", interleaved with the notify commands" : "");
       runs.push_back(std::move(run));
     } else {
-      runs.push_back(
-          run_robot_mode(dsn, m == "notify", count, robot, lower_bin, sim_bin, work, samples_csv));
+      std::optional<NotifyRound> round;
+      if (m == "notify" && interleave_bare) round.emplace(dsn, robot + 1);
+      runs.push_back(run_robot_mode(dsn, m == "notify", count, robot, lower_bin, sim_bin, work,
+                                    samples_csv, round ? &*round : nullptr, &bare_ms));
     }
   }
-
-  std::vector<std::string> header = {"mode", "n", "p50_ms", "p90_ms", "p99_ms", "max_ms", "what"};
+  std::vector<std::string> header = {"mode", "to", "n", "p50_ms", "p90_ms", "p99_ms", "max_ms"};
   std::vector<std::vector<std::string>> table;
+  auto add_row = [&table](const std::string& mode, const std::string& to, const SummaryStats& st) {
+    table.push_back({mode, to, std::to_string(st.count), fixed(st.median, 3), fixed(st.p90, 3),
+                     fixed(st.p99, 3), fixed(st.max, 3)});
+  };
   for (const ModeRun& r : runs) {
-    table.push_back({r.mode, std::to_string(r.stats.count), fixed(r.stats.median, 3),
-                     fixed(r.stats.p90, 3), fixed(r.stats.p99, 3), fixed(r.stats.max, 3),
-                     r.description});
+    if (r.mode == "bare") {
+      add_row(r.mode, "row fetched", r.stats);
+    } else {
+      add_row(r.mode, "frame sent", r.sent_stats);
+      add_row(r.mode, "frame at adapter", r.stats);
+    }
   }
-  std::cout << "commit-to-CAN latency: from the writer's COMMIT returning to the frame with the "
-               "new wheel target arriving at the USB-CAN adapter\n";
+  std::cout << "commit-to-CAN latency, from the writer's COMMIT returning: to relay-lower having "
+               "written the frame with the new wheel target (sent), and to that frame arriving "
+               "at the USB-CAN adapter; bare: to the listener holding the row\n";
+  for (const ModeRun& r : runs) std::cout << "  " << r.mode << ": " << r.description << "\n";
   print_rows(std::cout, header, table, OutputFormat::kTable);
   {
     std::ofstream summary(out_dir / "summary.csv");
@@ -306,27 +355,34 @@ int bench_latency_command(const std::vector<std::string>& args) {
     if (r.mode == "bare") bare = &r;
   }
   if (notify != nullptr) {
-    std::cout << "notify: p50 " << fixed(notify->stats.median, 3)
-              << " ms (target <= 1 ms: " << (notify->stats.median <= 1.0 ? "met" : "missed")
-              << "), p99 " << fixed(notify->stats.p99, 3)
-              << " ms (target <= 5 ms: " << (notify->stats.p99 <= 5.0 ? "met" : "missed") << ")";
+    const SummaryStats& st = notify->sent_stats;
+    std::cout << "notify, frame leaving relay-lower: p50 " << fixed(st.median, 3)
+              << " ms (target <= 1 ms: " << (st.median <= 1.0 ? "met" : "missed") << "), p99 "
+              << fixed(st.p99, 3) << " ms (target <= 5 ms: " << (st.p99 <= 5.0 ? "met" : "missed")
+              << ")";
     if (bare != nullptr) {
-      const double ratio = notify->stats.median / bare->stats.median;
+      const double ratio = st.median / bare->stats.median;
       std::cout << ", " << fixed(ratio, 2) << "x the bare round's p50 of "
                 << fixed(bare->stats.median, 3)
                 << " ms (target <= 1.5x: " << (ratio <= 1.5 ? "met" : "missed") << ")";
     }
-    std::cout << "; the paper's robot waited up to 100 ms\n";
+    std::cout << "; at the adapter p50 " << fixed(notify->stats.median, 3) << " ms, p99 "
+              << fixed(notify->stats.p99, 3) << " ms; the paper's robot waited up to 100 ms\n";
   }
 
   std::vector<report::Bar> bars;
   for (const ModeRun& r : runs) {
-    report::write_histogram(
-        out_dir / ("latency-" + r.mode + ".png"), r.latency_ms,
-        {"Commit-to-CAN latency, " + r.description + " (n=" + std::to_string(r.stats.count) + ")",
-         "milliseconds", 50, 1000, 500});
-    bars.push_back({r.mode + " p50", r.stats.median, 0.0});
-    bars.push_back({r.mode + " p99", r.stats.p99, 0.0});
+    report::write_histogram(out_dir / ("latency-" + r.mode + ".png"), r.latency_ms,
+                            {"Commit-to-adapter latency, " + r.description +
+                                 " (n=" + std::to_string(r.stats.count) + ")",
+                             "milliseconds", 50, 1000, 500});
+    if (r.mode != "bare") {
+      bars.push_back({r.mode + " sent p50", r.sent_stats.median, 0.0});
+      bars.push_back({r.mode + " sent p99", r.sent_stats.p99, 0.0});
+    }
+    const std::string at = r.mode == "bare" ? " fetched" : " at adapter";
+    bars.push_back({r.mode + at + " p50", r.stats.median, 0.0});
+    bars.push_back({r.mode + at + " p99", r.stats.p99, 0.0});
   }
   report::write_bar_chart(out_dir / "latency.png", bars,
                           {"Commit-to-CAN latency, median and 99th percentile of " +

@@ -2,105 +2,88 @@
 
 #include <poll.h>
 
-#include <atomic>
-#include <condition_variable>
-#include <map>
-#include <mutex>
-#include <optional>
 #include <stdexcept>
-#include <thread>
 
-#include "relay/db/connection.hpp"
-#include "relay/db/transaction.hpp"
 #include "relay/dbcli/latency_probe.hpp"
 
 namespace relay::dbcli {
 
-namespace {
+NotifyRound::NotifyRound(const std::string& dsn, std::int32_t robot_id,
+                         std::chrono::milliseconds ttl)
+    : dsn_(dsn),
+      robot_id_(robot_id),
+      ttl_(ttl),
+      writer_(dsn),
+      next_seq_(next_free_seq(writer_, robot_id)) {
+  listener_ = std::thread([this, after = next_seq_ - 1] { listen(after); });
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [this] { return listening_ || error_.has_value(); });
+  if (error_) {
+    lock.unlock();
+    stop_ = true;
+    listener_.join();
+    throw std::runtime_error("bare round listener: " + *error_);
+  }
+}
 
-// What the listener saw: the wall-clock moment each seq was in its hands.
-struct Fetched {
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::map<std::int64_t, std::int64_t> at_us;
-  std::optional<std::string> error;
-};
+NotifyRound::~NotifyRound() {
+  stop_ = true;
+  listener_.join();
+}
 
-void listen_and_fetch(const std::string& dsn, std::int32_t robot_id, std::int64_t after_seq,
-                      const std::atomic<bool>& stop, std::atomic<bool>& listening,
-                      Fetched& fetched) {
+void NotifyRound::listen(std::int64_t after_seq) {
   try {
-    db::Connection conn(dsn);
+    db::Connection conn(dsn_);
     conn.prepare("bare_fetch", kLowerFetchSql);
     conn.listen(kCommandsChannel);
-    listening = true;
-    const std::string ours = std::to_string(robot_id);
+    {
+      std::lock_guard lock(mutex_);
+      listening_ = true;
+    }
+    changed_.notify_all();
+    const std::string ours = std::to_string(robot_id_);
     std::int64_t last_seq = after_seq;
-    while (!stop) {
+    while (!stop_) {
       pollfd fd{conn.socket(), POLLIN, 0};
-      if (::poll(&fd, 1, 50) < 0) continue;
+      if (::poll(&fd, 1, 50) <= 0) continue;
       bool wake = false;
       while (auto n = conn.next_notification()) wake = wake || n->payload == ours;
       if (!wake) continue;
       db::Result r =
-          conn.exec_prepared("bare_fetch", db::Params().add(robot_id).add(last_seq).add(64));
+          conn.exec_prepared("bare_fetch", db::Params().add(robot_id_).add(last_seq).add(64));
       const std::int64_t now = wall_clock_us();
-      std::lock_guard lock(fetched.mutex);
-      for (int i = 0; i < r.rows(); ++i) {
-        const std::int64_t seq = r.int64(i, 0);
-        fetched.at_us.emplace(seq, now);
-        last_seq = std::max(last_seq, seq);
+      {
+        std::lock_guard lock(mutex_);
+        for (int i = 0; i < r.rows(); ++i) {
+          const std::int64_t seq = r.int64(i, 0);
+          fetched_at_us_.emplace(seq, now);
+          last_seq = std::max(last_seq, seq);
+        }
       }
-      fetched.changed.notify_all();
+      changed_.notify_all();
     }
   } catch (const std::exception& e) {
-    std::lock_guard lock(fetched.mutex);
-    fetched.error = e.what();
-    fetched.changed.notify_all();
+    {
+      std::lock_guard lock(mutex_);
+      error_ = e.what();
+    }
+    changed_.notify_all();
   }
 }
 
-}  // namespace
-
-std::vector<double> measure_notify_rounds(const std::string& dsn, const NotifyRoundOptions& o) {
-  if (o.count < 1) throw std::invalid_argument("measure_notify_rounds: count must be >= 1");
-  db::Connection writer(dsn);
-  const std::int64_t first_seq = next_free_seq(writer, o.robot_id);
-
-  Fetched fetched;
-  std::atomic<bool> stop = false;
-  std::atomic<bool> listening = false;
-  std::thread listener(listen_and_fetch, dsn, o.robot_id, first_seq - 1, std::cref(stop),
-                       std::ref(listening), std::ref(fetched));
-  struct Join {
-    std::thread& t;
-    std::atomic<bool>& stop;
-    ~Join() {
-      stop = true;
-      t.join();
-    }
-  } join{listener, stop};
-
-  while (!listening) {
-    std::unique_lock lock(fetched.mutex);
-    if (fetched.error) throw std::runtime_error("bare round listener: " + *fetched.error);
-    fetched.changed.wait_for(lock, std::chrono::milliseconds(10));
+double NotifyRound::measure_one(std::chrono::milliseconds limit) {
+  const std::int64_t seq = next_seq_++;
+  const std::int64_t commit_us = insert_probe_command(writer_, robot_id_, seq, index_++, ttl_);
+  std::unique_lock lock(mutex_);
+  if (!changed_.wait_for(lock, limit,
+                         [&] { return error_.has_value() || fetched_at_us_.contains(seq); })) {
+    throw std::runtime_error("bare round: no notification for seq " + std::to_string(seq) +
+                             " within " + std::to_string(limit.count()) + " ms");
   }
-  std::vector<double> samples;
-  for (int i = 0; i < o.count; ++i) {
-    const std::int64_t seq = first_seq + i;
-    const std::int64_t commit_us = insert_probe_command(writer, o.robot_id, seq, i, o.ttl);
-    std::unique_lock lock(fetched.mutex);
-    if (!fetched.changed.wait_for(lock, o.fetch_timeout, [&] {
-          return fetched.error.has_value() || fetched.at_us.contains(seq);
-        })) {
-      throw std::runtime_error("bare round: no notification for seq " + std::to_string(seq) +
-                               " within " + std::to_string(o.fetch_timeout.count()) + " ms");
-    }
-    if (fetched.error) throw std::runtime_error("bare round listener: " + *fetched.error);
-    samples.push_back(static_cast<double>(fetched.at_us.at(seq) - commit_us) / 1000.0);
-  }
-  return samples;
+  if (error_) throw std::runtime_error("bare round listener: " + *error_);
+  const std::int64_t fetched = fetched_at_us_.at(seq);
+  fetched_at_us_.erase(seq);
+  return static_cast<double>(fetched - commit_us) / 1000.0;
 }
 
 }  // namespace relay::dbcli

@@ -1,24 +1,53 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <string>
-#include <vector>
+#include <thread>
+
+#include "relay/db/connection.hpp"
 
 namespace relay::dbcli {
 
 // The floor under relay-lower's commit-to-CAN latency, measured with bare libpq: one
 // connection inserts a command and commits; a second connection, LISTENing on the channel the
 // commands trigger NOTIFYs, wakes on the notification and fetches the row with the same query
-// relay-lower runs. Returns, per command, milliseconds from the writer's COMMIT returning to
-// the listener holding the row. The rows go to `robot_id`, which no robot should serve.
-struct NotifyRoundOptions {
-  std::int32_t robot_id = 0;
-  int count = 500;
-  std::chrono::milliseconds ttl{2000};
-  std::chrono::milliseconds fetch_timeout{2000};
+// relay-lower runs. The rows go to `robot_id`, which no robot should serve.
+class NotifyRound {
+ public:
+  // Connects both ends and starts the listener thread; throws db::DbError on failure.
+  NotifyRound(const std::string& dsn, std::int32_t robot_id,
+              std::chrono::milliseconds ttl = std::chrono::milliseconds(2000));
+  ~NotifyRound();
+  NotifyRound(const NotifyRound&) = delete;
+  NotifyRound& operator=(const NotifyRound&) = delete;
+
+  // One round: milliseconds from the writer's COMMIT returning to the listener holding the
+  // row. Throws std::runtime_error when no notification comes within `limit`.
+  double measure_one(std::chrono::milliseconds limit = std::chrono::milliseconds(2000));
+
+ private:
+  void listen(std::int64_t after_seq);
+
+  std::string dsn_;
+  std::int32_t robot_id_;
+  std::chrono::milliseconds ttl_;
+  db::Connection writer_;
+  std::int64_t next_seq_;
+  int index_ = 0;
+
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::map<std::int64_t, std::int64_t> fetched_at_us_;
+  std::optional<std::string> error_;
+  bool listening_ = false;
+  std::atomic<bool> stop_ = false;
+  std::thread listener_;
 };
-std::vector<double> measure_notify_rounds(const std::string& dsn,
-                                          const NotifyRoundOptions& options);
 
 }  // namespace relay::dbcli
