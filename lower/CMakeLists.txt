@@ -10,6 +10,7 @@ add_library(relay_lower
   src/lower_config.cpp
   src/lower_daemon.cpp
   src/record_writer.cpp
+  src/wheel_odometry.cpp
 )
 add_library(relay::lower ALIAS relay_lower)
 target_include_directories(relay_lower PUBLIC

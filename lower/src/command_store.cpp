@@ -114,4 +114,18 @@ void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
   copy.finish();
 }
 
+void CommandStore::write_odometry(const std::vector<OdometryRow>& rows) {
+  if (rows.empty()) return;
+  db::CopyWriter copy(conn_,
+                      "COPY odometry (robot_id, \"time\", x_m, y_m, theta_rad, vx_mps, vy_mps, "
+                      "wz_radps) FROM STDIN",
+                      8);
+  for (const OdometryRow& o : rows) {
+    copy.field(robot_id_).field(to_timestamptz(o.time)).field(o.x_m).field(o.y_m);
+    copy.field(o.theta_rad).field(o.twist.vx_mps).field(o.twist.vy_mps).field(o.twist.wz_radps);
+    copy.end_row();
+  }
+  copy.finish();
+}
+
 }  // namespace relay::lower

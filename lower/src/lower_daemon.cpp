@@ -29,6 +29,7 @@ LowerDaemon::LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options
       poll_timer_(io),
       watchdog_timer_(io),
       feedback_timer_(io),
+      odometry_(validator_.kinematics()),
       last_db_ok_(std::chrono::steady_clock::now()) {}
 
 LowerDaemon::~LowerDaemon() {
@@ -264,6 +265,8 @@ void LowerDaemon::record_feedback(int wheel, double velocity_rpm, std::optional<
   if (row.fault_code) {
     pending_feedback_.push_back(std::move(row));
   } else {
+    odometry_.update(wheel, velocity_rpm, std::chrono::steady_clock::now());
+    odometry_moved_ = true;
     latest_feedback_[wheel - 1] = std::move(row);
   }
 }
@@ -273,7 +276,13 @@ void LowerDaemon::hand_over_feedback() {
     if (latest) pending_feedback_.push_back(std::move(*latest));
     latest.reset();
   }
-  if (pending_feedback_.empty() || !records_) return;
+  if (!records_) return;
+  if (odometry_moved_ && odometry_.twist()) {
+    const mecanum::Pose2d& p = odometry_.pose();
+    records_->add_odometry({{system_now(), p.x_m, p.y_m, p.theta_rad, *odometry_.twist()}});
+    odometry_moved_ = false;
+  }
+  if (pending_feedback_.empty()) return;
   records_->add_feedback(std::move(pending_feedback_));
   pending_feedback_.clear();
 }

@@ -49,10 +49,24 @@ void RecordWriter::add_feedback(std::vector<FeedbackRow> rows) {
   wake_.notify_one();
 }
 
+void RecordWriter::add_odometry(std::vector<OdometryRow> rows) {
+  if (rows.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    for (OdometryRow& o : rows) odometry_.push_back(std::move(o));
+    while (odometry_.size() > options_.max_pending_feedback) {
+      odometry_.pop_front();
+      ++stats_.feedback_dropped;
+    }
+  }
+  wake_.notify_one();
+}
+
 bool RecordWriter::flush(std::chrono::milliseconds limit) {
   std::unique_lock lock(mutex_);
-  return idle_.wait_for(lock, limit,
-                        [this] { return acks_.empty() && feedback_.empty() && !busy_; });
+  return idle_.wait_for(lock, limit, [this] {
+    return acks_.empty() && feedback_.empty() && odometry_.empty() && !busy_;
+  });
 }
 
 RecordWriterStats RecordWriter::stats() const {
@@ -66,14 +80,19 @@ void RecordWriter::run() {
   auto retry_delay = options_.retry_initial;
   std::unique_lock lock(mutex_);
   while (true) {
-    wake_.wait(lock, [this] { return stop_ || !acks_.empty() || !feedback_.empty(); });
+    wake_.wait(lock, [this] {
+      return stop_ || !acks_.empty() || !feedback_.empty() || !odometry_.empty();
+    });
     if (stop_) return;
     std::vector<AckRow> acks(std::make_move_iterator(acks_.begin()),
                              std::make_move_iterator(acks_.end()));
     std::vector<FeedbackRow> feedback(std::make_move_iterator(feedback_.begin()),
                                       std::make_move_iterator(feedback_.end()));
+    std::vector<OdometryRow> odometry(std::make_move_iterator(odometry_.begin()),
+                                      std::make_move_iterator(odometry_.end()));
     acks_.clear();
     feedback_.clear();
+    odometry_.clear();
     busy_ = true;
     lock.unlock();
 
@@ -81,6 +100,7 @@ void RecordWriter::run() {
     std::int64_t acks_stored = 0;
     std::int64_t feedback_stored = 0;
     std::int64_t feedback_refused = 0;
+    std::int64_t odometry_stored = 0;
     try {
       if (!conn || !conn->ok()) {
         store.reset();
@@ -90,19 +110,36 @@ void RecordWriter::run() {
       store->write_acks(acks);
       acks_stored = static_cast<std::int64_t>(acks.size());
       acks.clear();
-      try {
-        store->write_feedback(feedback);
-        feedback_stored = static_cast<std::int64_t>(feedback.size());
-      } catch (const db::ConnectionError&) {
-        throw;
-      } catch (const db::DbError& e) {
-        // Refused by the server (a constraint, privileges): retrying it would block every
-        // later row, and feedback is history, so this batch goes.
-        spdlog::error("records: motor feedback refused, {} row(s) dropped: {}", feedback.size(),
-                      e.what());
-        feedback_refused = static_cast<std::int64_t>(feedback.size());
+      // History batches: one the server refuses (a constraint, privileges) would block every
+      // later row if retried, and history is not safety, so that batch goes. Returns whether
+      // the batch was stored.
+      auto store_history = [](const auto& rows, const auto& write, const char* what) {
+        try {
+          write(rows);
+          return true;
+        } catch (const db::ConnectionError&) {
+          throw;
+        } catch (const db::DbError& e) {
+          spdlog::error("records: {} refused, {} row(s) dropped: {}", what, rows.size(), e.what());
+          return false;
+        }
+      };
+      const auto feedback_rows = static_cast<std::int64_t>(feedback.size());
+      if (store_history(
+              feedback, [&](const auto& rows) { store->write_feedback(rows); }, "motor feedback")) {
+        feedback_stored = feedback_rows;
+      } else {
+        feedback_refused += feedback_rows;
       }
       feedback.clear();
+      const auto odometry_rows = static_cast<std::int64_t>(odometry.size());
+      if (store_history(
+              odometry, [&](const auto& rows) { store->write_odometry(rows); }, "odometry")) {
+        odometry_stored = odometry_rows;
+      } else {
+        feedback_refused += odometry_rows;
+      }
+      odometry.clear();
     } catch (const db::ConnectionError& e) {
       failure = e.what();
       store.reset();
@@ -117,6 +154,7 @@ void RecordWriter::run() {
     stats_.acks_written += acks_stored;
     stats_.feedback_written += feedback_stored;
     stats_.feedback_dropped += feedback_refused;
+    stats_.odometry_written += odometry_stored;
     busy_ = false;
     if (!failure) {
       retry_delay = options_.retry_initial;
@@ -129,8 +167,14 @@ void RecordWriter::run() {
                  std::make_move_iterator(acks.end()));
     feedback_.insert(feedback_.begin(), std::make_move_iterator(feedback.begin()),
                      std::make_move_iterator(feedback.end()));
+    odometry_.insert(odometry_.begin(), std::make_move_iterator(odometry.begin()),
+                     std::make_move_iterator(odometry.end()));
     while (feedback_.size() > options_.max_pending_feedback) {
       feedback_.pop_front();
+      ++stats_.feedback_dropped;
+    }
+    while (odometry_.size() > options_.max_pending_feedback) {
+      odometry_.pop_front();
       ++stats_.feedback_dropped;
     }
     spdlog::warn("records: {} ({} ack(s) waiting, retrying in {} ms)", *failure, acks_.size(),

@@ -90,16 +90,17 @@ TEST(Migrator, FailingMigrationLeavesNoTraceAndNamesTheFile) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
   SchemaCopy schema;
-  schema.write("004_broken.sql", "CREATE TABLE half_done (x int);\nSELECT no_such_function();\n");
+  // Past any real migration, so it runs last.
+  schema.write("900_broken.sql", "CREATE TABLE half_done (x int);\nSELECT no_such_function();\n");
   try {
     db::Migrator(schema.dir()).migrate(conn);
     FAIL() << "a broken migration was applied";
   } catch (const db::DbError& e) {
-    EXPECT_NE(std::string(e.what()).find("004_broken.sql"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("900_broken.sql"), std::string::npos) << e.what();
     EXPECT_EQ(e.sqlstate(), "42883");
   }
   EXPECT_EQ(conn.exec("SELECT to_regclass('half_done') IS NULL").text(0, 0), "t");
-  EXPECT_EQ(conn.exec("SELECT count(*) FROM schema_migrations WHERE version = 4").int64(0, 0), 0);
+  EXPECT_EQ(conn.exec("SELECT count(*) FROM schema_migrations WHERE version = 900").int64(0, 0), 0);
 }
 
 TEST(Migrator, BadlyNamedFileIsRejected) {

@@ -83,6 +83,9 @@ TEST_F(RolesTest, RobotExecutorSeesAndAcksOnlyItsOwnCommands) {
                  "INSERT INTO laser_scans (robot_id, scan_seq, sensor_time_ms, host_time, "
                  "ranges_mm) VALUES (7, 1, 0, now(), '{}')");
   expect_refused(robot, "UPDATE command_acks SET status = 'rejected'");
+  robot.exec("INSERT INTO odometry VALUES (7, now(), 0.1, 0, 0, 0.2, 0, 0)");
+  expect_refused(robot, "INSERT INTO odometry VALUES (8, now(), 0.1, 0, 0, 0.2, 0, 0)");
+  EXPECT_EQ(robot.exec("SELECT count(*) FROM odometry").int64(0, 0), 1);
 }
 
 TEST_F(RolesTest, AnalystReadsEverythingAndWritesNothing) {
@@ -95,6 +98,8 @@ TEST_F(RolesTest, AnalystReadsEverythingAndWritesNothing) {
                  "VALUES (7, 9, now(), 'mode')");
   expect_refused(analyst, "INSERT INTO laser_points VALUES (1, 1, 1, 1, 1, 't')");
   expect_refused(analyst, "DELETE FROM laser_scans");
+  analyst.exec("SELECT count(*) FROM odometry");
+  expect_refused(analyst, "INSERT INTO odometry VALUES (7, now(), 0, 0, 0, 0, 0, 0)");
 }
 
 }  // namespace

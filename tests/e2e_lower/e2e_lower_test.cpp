@@ -340,6 +340,22 @@ TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
   ASSERT_TRUE(
       wait_for_wheels(conn_, kRobot, forward, tolerance_for(forward), now(), kWheelLimit).reached);
+  // Odometry from the drives' own velocity reports: straight ahead, at the commanded speed.
+  const auto odometry_deadline = std::chrono::steady_clock::now() + kWheelLimit;
+  db::Result pose;
+  do {
+    std::this_thread::sleep_for(milliseconds(50));
+    pose = conn_.exec(
+        "SELECT x_m, y_m, theta_rad, vx_mps FROM odometry WHERE robot_id = $1 "
+        "ORDER BY \"time\" DESC LIMIT 1",
+        db::Params().add(kRobot));
+  } while ((pose.rows() == 0 || pose.float64(0, 0) < 0.05) &&
+           std::chrono::steady_clock::now() < odometry_deadline);
+  ASSERT_EQ(pose.rows(), 1);
+  EXPECT_GE(pose.float64(0, 0), 0.05);
+  EXPECT_LT(std::abs(pose.float64(0, 1)), 0.01 * pose.float64(0, 0) + 1e-3);
+  EXPECT_LT(std::abs(pose.float64(0, 2)), 0.01);
+  EXPECT_NEAR(pose.float64(0, 3), 0.2, 0.01);
 
   ASSERT_EQ(rig_.stop_lower(), 0) << rig_.lower()->output();
   EXPECT_NE(rig_.lower()->output().find("executed 1,"), std::string::npos);

@@ -220,6 +220,36 @@ TEST_F(LowerDaemonTest, MotorFeedbackIsRecordedAsHistory) {
             300.0);
 }
 
+TEST_F(LowerDaemonTest, OdometryFromTheWheelReportsIsRecorded) {
+  db::Connection admin = database_.connect();
+  LowerDaemonOptions o = options(1, database_.dsn());
+  o.feedback_period = std::chrono::milliseconds(50);
+  LowerDaemon daemon(io_, o, validator(1), output_);
+  daemon.start();
+  ASSERT_TRUE(run_until(io_, [&] { return daemon.database_ok(); }));
+  // The drives report forward at 0.2 m/s, one wheel after the other, as TPDOs arrive.
+  const auto rpm = mecanum::MecanumKinematics{}.inverse(Twist{0.2, 0.0, 0.0})->speeds.motor_rpm;
+  auto moved = [&] {
+    return admin.exec("SELECT count(*) FROM odometry WHERE robot_id = 1 AND x_m > 0.02")
+               .int64(0, 0) > 0;
+  };
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (int wheel = 1; wheel <= 4; ++wheel) {
+      daemon.record_feedback(wheel, rpm[static_cast<std::size_t>(wheel - 1)], std::nullopt, 0x0637,
+                             std::nullopt, "");
+    }
+    return moved();
+  }));
+  db::Result last = admin.exec(
+      "SELECT y_m, theta_rad, vx_mps, vy_mps, wz_radps FROM odometry WHERE robot_id = 1 "
+      "ORDER BY \"time\" DESC LIMIT 1");
+  EXPECT_NEAR(last.float64(0, 0), 0.0, 1e-9);
+  EXPECT_NEAR(last.float64(0, 1), 0.0, 1e-9);
+  EXPECT_NEAR(last.float64(0, 2), 0.2, 1e-9);
+  EXPECT_NEAR(last.float64(0, 3), 0.0, 1e-9);
+  EXPECT_NEAR(last.float64(0, 4), 0.0, 1e-9);
+}
+
 TEST(LowerDaemonOutage, WheelsStopWhenTheDatabaseGoesAwayAndCommandsResumeAfter) {
   testing::PrivateCluster cluster;
   {

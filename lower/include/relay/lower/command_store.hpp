@@ -29,6 +29,14 @@ struct FeedbackRow {
   std::string fault_text;
 };
 
+struct OdometryRow {
+  TimePoint time{};
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double theta_rad = 0.0;
+  Twist twist;
+};
+
 struct FetchedCommands {
   std::vector<Command> rows;  // ascending seq
   TimePoint db_now{};         // the database's clock when it answered
@@ -46,6 +54,7 @@ class CommandStore {
   // Idempotent: an ack already stored (a retry after a lost reply) is not written twice.
   void write_acks(const std::vector<AckRow>& acks);
   void write_feedback(const std::vector<FeedbackRow>& rows);
+  void write_odometry(const std::vector<OdometryRow>& rows);
 
  private:
   void prepare();

@@ -48,6 +48,7 @@ class CommandValidator {
   Verdict validate(const Command& command, std::int64_t last_handled_seq, TimePoint now) const;
 
   const CommandLimits& limits() const { return limits_; }
+  const mecanum::MecanumKinematics& kinematics() const { return kinematics_; }
 
  private:
   std::int32_t robot_id_;

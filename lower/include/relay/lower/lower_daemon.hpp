@@ -16,6 +16,7 @@
 #include "relay/lower/command_validator.hpp"
 #include "relay/lower/motion_output.hpp"
 #include "relay/lower/record_writer.hpp"
+#include "relay/lower/wheel_odometry.hpp"
 
 namespace relay::lower {
 
@@ -56,7 +57,8 @@ class LowerDaemon {
   void stop();
 
   // Latest measured state of one wheel (1..4). The history keeps one sample per wheel per
-  // feedback_period (the drives report far more often), plus every fault as it happens.
+  // feedback_period (the drives report far more often), plus every fault as it happens; every
+  // report also moves the odometry, stored once per feedback_period.
   void record_feedback(int wheel, double velocity_rpm, std::optional<double> target_rpm,
                        std::optional<int> statusword, std::optional<int> fault_code,
                        std::string fault_text);
@@ -94,6 +96,8 @@ class LowerDaemon {
   std::vector<AckRow> pending_acks_;
   std::vector<FeedbackRow> pending_feedback_;
   std::array<std::optional<FeedbackRow>, 4> latest_feedback_;
+  WheelOdometry odometry_;
+  bool odometry_moved_ = false;  // a wheel reported since the last odometry row
   std::optional<std::chrono::steady_clock::time_point> lease_deadline_;
   std::chrono::steady_clock::time_point last_db_ok_;
   bool stopped_for_db_ = false;
