@@ -47,13 +47,9 @@ int run_daemon(const std::vector<std::string>& args) {
       "camera", po::value<std::string>(),
       "camera: synth, a video file, an image pattern or /dev/videoN (overrides the config)")(
       "summary-json", po::value<std::string>(), "write the final counters as JSON here");
-  cli::add_common_options(options);
-  const po::variables_map vm = cli::parse(options, args);
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return cli::kExitOk;
-  }
-  cli::apply_log_level(vm);
+  const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
+  if (!parsed) return cli::kExitOk;
+  const po::variables_map& vm = *parsed;
   host::HostConfig config = vm.count("config")
                                 ? host::load_host_config(vm["config"].as<std::string>())
                                 : host::HostConfig{};

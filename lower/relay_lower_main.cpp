@@ -30,13 +30,10 @@ int run(int argc, char** argv) {
       "poll-ms", po::value<int>(), "poll period in ms (overrides the config)")(
       "no-notify", "poll only, as the paper does (no LISTEN)")(
       "duration-s", po::value<double>(), "stop after this many seconds (demos, tests)");
-  cli::add_common_options(options);
-  const po::variables_map vm = cli::parse(options, {argv + 1, argv + argc});
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return cli::kExitOk;
-  }
-  cli::apply_log_level(vm);
+  const std::optional<po::variables_map> parsed =
+      cli::parse_command(options, std::vector<std::string>(argv + 1, argv + argc));
+  if (!parsed) return cli::kExitOk;
+  const po::variables_map& vm = *parsed;
 
   lower::LowerConfig config = vm.count("config")
                                   ? lower::load_lower_config(vm["config"].as<std::string>())

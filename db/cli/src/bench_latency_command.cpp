@@ -236,13 +236,9 @@ int bench_latency_command(const std::vector<std::string>& args) {
       "lower-bin", po::value<std::string>(), "relay-lower to run (default: found automatically)")(
       "sim-drive-bin", po::value<std::string>(),
       "relay-sim-drive to run (default: found automatically)");
-  cli::add_common_options(options);
-  const po::variables_map vm = cli::parse(options, args);
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return cli::kExitOk;
-  }
-  cli::apply_log_level(vm);
+  const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
+  if (!parsed) return cli::kExitOk;
+  const po::variables_map& vm = *parsed;
   const int count = vm["count"].as<int>();
   if (count < 1 || count > 100000) throw cli::UsageError("--count must be between 1 and 100000");
   const int robot = vm["robot-id"].as<int>();

@@ -177,13 +177,9 @@ int bench_writes_command(const std::vector<std::string>& args) {
       "out", po::value<std::string>()->default_value("out/bench-writes"),
       "directory for the CSV and PNG")("psql", po::value<std::string>()->default_value("auto"),
                                        "compare with psql's \\copy: auto, on or off");
-  cli::add_common_options(options);
-  const po::variables_map vm = cli::parse(options, args);
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return cli::kExitOk;
-  }
-  cli::apply_log_level(vm);
+  const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
+  if (!parsed) return cli::kExitOk;
+  const po::variables_map& vm = *parsed;
   const int transmissions = vm["transmissions"].as<int>();
   const int rows = vm["rows"].as<int>();
   if (transmissions < 1 || transmissions > 10000) {

@@ -17,13 +17,9 @@ int migrate_command(const std::vector<std::string>& args) {
                         "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
       "schema-dir", po::value<std::string>(), "directory of NNN_name.sql migrations")(
       "status", "list applied and pending migrations, change nothing");
-  cli::add_common_options(options);
-  const po::variables_map vm = cli::parse(options, args);
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return cli::kExitOk;
-  }
-  cli::apply_log_level(vm);
+  const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
+  if (!parsed) return cli::kExitOk;
+  const po::variables_map& vm = *parsed;
   const std::optional<std::string> flag =
       vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt;
   db::Migrator migrator(vm.count("schema-dir")

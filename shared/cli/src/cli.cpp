@@ -26,6 +26,18 @@ void add_common_options(po::options_description& options) {
                                                     "trace, debug, info, warn, error or off");
 }
 
+std::optional<po::variables_map> parse_command(po::options_description& options,
+                                               const std::vector<std::string>& args) {
+  add_common_options(options);
+  po::variables_map vm = parse(options, args);
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return std::nullopt;
+  }
+  apply_log_level(vm);
+  return vm;
+}
+
 void apply_log_level(const po::variables_map& vm) {
   const std::string level = vm["log-level"].as<std::string>();
   const auto parsed = spdlog::level::from_str(level);

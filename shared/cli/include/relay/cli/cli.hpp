@@ -2,6 +2,7 @@
 
 #include <boost/program_options.hpp>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,6 +33,12 @@ po::variables_map parse(const po::options_description& options,
 
 // Adds --help and --log-level to `options`.
 void add_common_options(po::options_description& options);
+
+// The start every command shares: parse() (with the options add_common_options() adds), then
+// --help prints the options and yields nullopt (the command returns kExitOk), else
+// --log-level is applied and the values are returned.
+std::optional<po::variables_map> parse_command(po::options_description& options,
+                                               const std::vector<std::string>& args);
 // Applies --log-level (trace|debug|info|warn|error|off); a bad level is a UsageError.
 void apply_log_level(const po::variables_map& vm);
 
