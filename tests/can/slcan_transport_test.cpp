@@ -262,7 +262,7 @@ TEST_F(SlcanTransportTest, NoMoreThanTheWindowGoesAheadOfTheReplies) {
                : ScriptedAdapter::well_behaved(command);
   });
   SlcanOptions options;
-  options.reply_timeout = 1000ms;
+  options.reply_timeout = 3000ms;  // long beside the 100 ms looked at below, even on a busy machine
   options.max_in_flight = 3;
   SlcanTransport transport(io_, adapter.device(), options);
   open(transport);

@@ -28,13 +28,15 @@ using sim_drive::DriveSimulatorConfig;
 DriveConfig fast_drive_config() {
   DriveConfig config;
   config.heartbeat_producer_ms = 20;
-  config.heartbeat_timeout = std::chrono::milliseconds(100);
+  // Supervision timeouts long beside the 20 ms heartbeats, so a test process the machine
+  // stalls for a moment is not taken for a dead node; tests that want them to fire wait for it.
+  config.heartbeat_timeout = std::chrono::milliseconds(400);
   config.tpdo1_event_timer_ms = 20;
   config.sdo_timeout = std::chrono::milliseconds(100);
   config.state_timeout = std::chrono::milliseconds(300);
   config.profile_acceleration_rpm_per_s = 50000.0;
   config.profile_deceleration_rpm_per_s = 50000.0;
-  config.heartbeat_consumer_timeout_ms = 200;
+  config.heartbeat_consumer_timeout_ms = 600;
   return config;
 }
 
@@ -369,14 +371,17 @@ TEST_F(DriveBusTest, UnpluggedAdapterStopsAllSendingAndFaultResetReopensIt) {
   EXPECT_FALSE(bus_->heartbeat_running());
   loop_.clear_log();
   // The drives' timers go on (heartbeat supervision of the drives, which now see no master):
-  // nothing may be sent, and nothing may throw.
-  run_for(io_, std::chrono::milliseconds(300));
+  // nothing may be sent, and nothing may throw. The drives notice the silent master and stop
+  // by themselves.
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (std::uint8_t node : simulator_->node_ids()) {
+      if (simulator_->drive(node).state() != Cia402State::kFault) return false;
+    }
+    return true;
+  }));
+  run_for(io_, std::chrono::milliseconds(200));  // more of the drives' own timers
   for (const auto& record : loop_.log()) EXPECT_FALSE(record.from_master);
   EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
-  // The drives noticed the silent master and stopped by themselves.
-  for (std::uint8_t node : simulator_->node_ids()) {
-    EXPECT_EQ(simulator_->drive(node).state(), Cia402State::kFault) << int(node);
-  }
 
   // Still unplugged: the reset says so and changes nothing.
   loop_.master().refuse_open(true);
@@ -432,14 +437,14 @@ TEST_F(DriveBusTest, MasterHeartbeatRunsFromOpenAndDrivesConsumeIt) {
   for (const auto& beat : beats) EXPECT_EQ(beat, frame_of(0x77F, {0x05}));
 
   for (std::uint8_t node : simulator_->node_ids()) {
-    // 0x1016:01 = producer node 0x7F in bits 16-23, 200 ms (0x00C8) in bits 0-15: expedited
+    // 0x1016:01 = producer node 0x7F in bits 16-23, 600 ms (0x0258) in bits 0-15: expedited
     // download of 4 bytes (0x23), index little-endian, then the value little-endian.
     const can::CanFrame consumer_write =
-        frame_of(cob::kSdoRx + node, {0x23, 0x16, 0x10, 0x01, 0xC8, 0x00, 0x7F, 0x00});
+        frame_of(cob::kSdoRx + node, {0x23, 0x16, 0x10, 0x01, 0x58, 0x02, 0x7F, 0x00});
     const std::size_t write_at = first_sent_by_master(
         loop_, cob::kSdoRx + node, [&](const can::CanFrame& f) { return f == consumer_write; });
     ASSERT_LT(write_at, loop_.log().size()) << "no 0x1016:01 write to node " << int(node);
-    EXPECT_EQ(simulator_->drive(node).consumer_heartbeat_entry(), 0x007F00C8u);
+    EXPECT_EQ(simulator_->drive(node).consumer_heartbeat_entry(), 0x007F0258u);
     // Supervision is in place before the drive is started and enabled, and the master
     // heartbeat was already running then.
     const std::size_t start_at = first_sent_by_master(
@@ -456,9 +461,9 @@ TEST_F(DriveBusTest, MasterHeartbeatRunsFromOpenAndDrivesConsumeIt) {
     EXPECT_EQ(simulator_->drive(node).heartbeat_events(), 0u);
   }
   EXPECT_TRUE(bus_->heartbeat_running());
-  // Drives keep running while the master's heartbeat keeps coming.
+  // Drives keep running while the master's heartbeat keeps coming: longer than their timeout.
   drive_at({100.0, 100.0, 100.0, 100.0});
-  run_for(io_, std::chrono::milliseconds(300));
+  run_for(io_, std::chrono::milliseconds(900));
   EXPECT_TRUE(bus_->all_enabled());
   EXPECT_FALSE(bus_->fault_latched());
   for (std::uint8_t node : simulator_->node_ids()) {
@@ -525,7 +530,12 @@ TEST_F(DriveBusTest, EmcySentBeforeTheResetDoesNotFailTheBringUp) {
   // The EMCY is on the bus ahead of the NMT reset, as when every drive reports the same
   // fault at once and the bring-up that follows starts before all of them were read. The
   // power-on boot-ups are read first, so only the reset's boot-up can end the wait.
-  run_for(io_, std::chrono::milliseconds(10));
+  ASSERT_TRUE(run_until(io_, [&] {
+    for (const DriveStatus& status : bus_->status()) {
+      if (!status.nmt_state) return false;
+    }
+    return true;
+  }));
   simulator_->inject_emcy(2, 0x2310);
   const auto failures = bring_up();
   ASSERT_TRUE(failures.empty()) << failures.front().description;
