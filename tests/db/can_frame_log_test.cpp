@@ -60,35 +60,37 @@ LoggedFrame rpdo1(std::int64_t t, std::uint32_t node, std::int32_t target) {
            static_cast<std::uint8_t>(u >> 16), static_cast<std::uint8_t>(u >> 24)}};
 }
 
-TEST(TargetChanges, OnlyNewTargetsCountAndOtherFramesAreIgnored) {
+TEST(TargetBursts, EachNewSetOfTargetsIsOneBurstWhateverElseIsOnTheBus) {
   const std::vector<LoggedFrame> frames = {
-      rpdo1(100, 1, 0),                     // enable with zero: not a change
+      rpdo1(100, 1, 0),                     // enable with zero: not a new target
+      rpdo1(101, 2, 0),                     //
       {105, 0x77F, {0x05}},                 // heartbeat
-      rpdo1(200, 1, 1000),                  // new target
-      rpdo1(201, 2, -1000),                 // same command, another wheel
-      rpdo1(300, 1, 1000),                  // repeat: not a change
-      {310, 0x601, {0x40, 0x41, 0x60, 0}},  // SDO
-      rpdo1(400, 1, -1000),                 // new target
+      rpdo1(200, 1, 1000),                  // command 1
+      rpdo1(201, 2, 1000),                  //
+      {250, 0x601, {0x40, 0x41, 0x60, 0}},  // SDO
+      rpdo1(300, 1, 1000),                  // repeat: not a new target
+      rpdo1(400, 1, -1000),                 // command 2
+      rpdo1(401, 2, -1000),                 //
+      rpdo1(500, 1, 0),                     // a stop: not a command's
+      rpdo1(501, 2, 0),                     //
+      rpdo1(600, 1, 1000),                  // command 3
+      rpdo1(601, 2, 1000),                  //
   };
-  EXPECT_EQ(target_change_times_us(frames), (std::vector<std::int64_t>{200, 201, 400}));
+  const auto bursts = target_bursts(frames);
+  ASSERT_EQ(bursts.size(), 3u);
+  EXPECT_EQ(bursts[0].first_us, 200);
+  EXPECT_EQ(bursts[1].first_us, 400);
+  EXPECT_EQ(bursts[2].first_us, 600);
+  for (const auto& b : bursts) EXPECT_EQ(b.frames, 2u);
 }
 
-TEST(TargetChanges, EachCommandGetsTheFirstChangeOfItsOwnBurst) {
-  // Commands started at 100, 300 and 500; the second one's frames never appeared.
-  const std::vector<std::int64_t> starts = {100, 300, 500};
-  const std::vector<std::int64_t> changes = {150, 151, 152, 153, 560, 561};
-  const auto matched = match_target_changes(starts, changes);
-  ASSERT_EQ(matched.size(), 3u);
-  EXPECT_EQ(matched[0], 150);
-  EXPECT_FALSE(matched[1].has_value());
-  EXPECT_EQ(matched[2], 560);
-}
-
-TEST(TargetChanges, NothingAfterTheLastStartIsNoMatch) {
-  const auto matched = match_target_changes({100, 200}, {150});
-  ASSERT_EQ(matched.size(), 2u);
-  EXPECT_EQ(matched[0], 150);
-  EXPECT_FALSE(matched[1].has_value());
+TEST(TargetBursts, ABurstEndsWhereANodeComesAgainNotAtATimeGap) {
+  // Stamped late and close together (a busy adapter process): still two commands.
+  const std::vector<LoggedFrame> frames = {rpdo1(1000, 1, 5), rpdo1(1001, 2, 5), rpdo1(1002, 1, -5),
+                                           rpdo1(1003, 2, -5)};
+  const auto bursts = target_bursts(frames);
+  ASSERT_EQ(bursts.size(), 2u);
+  EXPECT_EQ(bursts[1].first_us, 1002);
 }
 
 }  // namespace

@@ -181,10 +181,15 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   }
   sim.terminate();
 
-  std::vector<std::int64_t> starts;
-  for (const ProbeRecord& p : probes) starts.push_back(p.start_us);
-  const auto matched =
-      match_target_changes(starts, target_change_times_us(read_can_frame_log(frames_file)));
+  // Each probe changes every wheel's target, and nothing else does until the shutdown's stop:
+  // the i-th burst of new targets on the bus is the i-th command's.
+  const std::vector<TargetBurst> bursts = target_bursts(read_can_frame_log(frames_file));
+  if (bursts.size() != probes.size()) {
+    throw std::runtime_error(mode + ": " + std::to_string(probes.size()) + " commands but " +
+                             std::to_string(bursts.size()) +
+                             " bursts of new wheel targets on the bus (frame log " +
+                             frames_file.string() + ")");
+  }
   ModeRun run{mode,
               notify ? "relay-lower woken by NOTIFY, 100 ms poll as the fallback"
                      : "relay-lower polling every 100 ms (--no-notify, the paper's way)",
@@ -199,19 +204,21 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   std::map<std::int64_t, std::int64_t> sent_us;
   for (int i = 0; i < sent.rows(); ++i) sent_us[sent.int64(i, 0)] = sent.int64(i, 1);
   for (std::size_t i = 0; i < probes.size(); ++i) {
-    if (!matched[i]) {
-      throw std::runtime_error(mode + ": no new wheel target on the bus for seq " +
-                               std::to_string(probes[i].seq) + " (frame log " +
+    const std::int64_t arrived_us = bursts[i].first_us;
+    if (arrived_us < probes[i].start_us) {
+      throw std::runtime_error(mode + ": the targets for seq " + std::to_string(probes[i].seq) +
+                               " arrived before its insert began: the frame log does not match "
+                               "the commands (" +
                                frames_file.string() + ")");
     }
-    const double ms = static_cast<double>(*matched[i] - probes[i].commit_us) / 1000.0;
+    const double ms = static_cast<double>(arrived_us - probes[i].commit_us) / 1000.0;
     const double sent_ms =
         static_cast<double>(sent_us.at(probes[i].seq) - probes[i].commit_us) / 1000.0;
     run.latency_ms.push_back(ms);
     run.sent_ms.push_back(sent_ms);
     samples_csv << mode << "," << probes[i].seq << "," << probes[i].commit_us << ","
-                << sent_us.at(probes[i].seq) << "," << fixed(sent_ms, 3) << "," << *matched[i]
-                << "," << fixed(ms, 3) << "\n";
+                << sent_us.at(probes[i].seq) << "," << fixed(sent_ms, 3) << "," << arrived_us << ","
+                << fixed(ms, 3) << "\n";
   }
   run.stats = summarize(run.latency_ms);
   run.sent_stats = summarize(run.sent_ms);

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <fstream>
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -68,42 +69,29 @@ std::vector<LoggedFrame> read_can_frame_log(const std::filesystem::path& path) {
   return frames;
 }
 
-std::vector<std::int64_t> target_change_times_us(const std::vector<LoggedFrame>& frames) {
+std::vector<TargetBurst> target_bursts(const std::vector<LoggedFrame>& frames) {
   std::map<std::uint32_t, std::int32_t> last_target;
-  std::vector<std::int64_t> changes;
+  std::vector<TargetBurst> bursts;
+  std::set<std::uint32_t> in_burst;
   for (const LoggedFrame& f : frames) {
     if (f.cob_id <= kRpdo1Base || f.cob_id > kRpdo1Base + 0x7F || f.data.size() != 6) continue;
     const auto target = static_cast<std::int32_t>(
         static_cast<std::uint32_t>(f.data[2]) | static_cast<std::uint32_t>(f.data[3]) << 8 |
         static_cast<std::uint32_t>(f.data[4]) << 16 | static_cast<std::uint32_t>(f.data[5]) << 24);
-    // Each command changes the targets of all its wheels in one burst of frames; its first
-    // frame is the one that left relay-lower first.
     const auto it = last_target.find(f.cob_id);
     const bool changed = it == last_target.end() ? target != 0 : it->second != target;
     last_target[f.cob_id] = target;
-    if (changed && (changes.empty() || changes.back() != f.host_time_us)) {
-      changes.push_back(f.host_time_us);
+    if (!changed || target == 0) continue;
+    // Grouped by content, not by time: the frames of one command may be stamped late by a busy
+    // adapter process, even after the next command was committed.
+    if (bursts.empty() || in_burst.contains(f.cob_id)) {
+      bursts.push_back({f.host_time_us, 0});
+      in_burst.clear();
     }
+    in_burst.insert(f.cob_id);
+    ++bursts.back().frames;
   }
-  return changes;
-}
-
-std::vector<std::optional<std::int64_t>> match_target_changes(
-    const std::vector<std::int64_t>& starts_us, const std::vector<std::int64_t>& changes_us) {
-  std::vector<std::optional<std::int64_t>> matched;
-  auto next = changes_us.begin();
-  for (std::size_t i = 0; i < starts_us.size(); ++i) {
-    next = std::lower_bound(next, changes_us.end(), starts_us[i]);
-    // Frames of one command come in a burst: the rest of the burst is not the next command's,
-    // which cannot have been sent before that command's insert started.
-    if (next == changes_us.end() || (i + 1 < starts_us.size() && *next >= starts_us[i + 1])) {
-      matched.push_back(std::nullopt);
-      continue;
-    }
-    matched.push_back(*next);
-    ++next;
-  }
-  return matched;
+  return bursts;
 }
 
 }  // namespace relay::dbcli

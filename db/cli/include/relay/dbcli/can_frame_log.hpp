@@ -18,14 +18,15 @@ struct LoggedFrame {
 // Throws std::runtime_error naming the file and line when a line is malformed.
 std::vector<LoggedFrame> read_can_frame_log(const std::filesystem::path& path);
 
-// The moments a new wheel target went out: an RPDO1 (COB-ID 0x201..0x27F, controlword then the
-// target velocity 0x60FF as int32, the mapping relay-lower configures) whose target differs
-// from the one last sent to that node. Repeats of an unchanged target are not events.
-std::vector<std::int64_t> target_change_times_us(const std::vector<LoggedFrame>& frames);
-
-// For each command, the first target change at or after the moment its insert started:
-// `starts_us` ascending. A change is used for one command only.
-std::vector<std::optional<std::int64_t>> match_target_changes(
-    const std::vector<std::int64_t>& starts_us, const std::vector<std::int64_t>& changes_us);
+// One new set of wheel targets on the bus: the RPDO1s (COB-ID 0x201..0x27F, controlword then
+// the target velocity 0x60FF as int32, the mapping relay-lower configures) whose nonzero target
+// differs from the one last sent to that node, grouped so that each node appears once per
+// burst. A command that changes every wheel is one burst; repeats of an unchanged target and
+// stops (zero targets: leases running out, shutdown) are no part of any.
+struct TargetBurst {
+  std::int64_t first_us = 0;  // when its first frame arrived
+  std::size_t frames = 0;
+};
+std::vector<TargetBurst> target_bursts(const std::vector<LoggedFrame>& frames);
 
 }  // namespace relay::dbcli
