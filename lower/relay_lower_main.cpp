@@ -91,6 +91,8 @@ int run(int argc, char** argv) {
   bus.set_fault_handler([&](const canopen::DriveFault& fault) {
     spdlog::error("drive {}: {} ({}): all wheels stopped", fault.node_id, to_string(fault.kind),
                   fault.description);
+    daemon.record_event("drive_fault", std::string(to_string(fault.kind)) + ": " +
+                                           fault.description + ": all wheels stopped");
     daemon.record_feedback(std::max(1, wheel_of(fault.node_id)), 0.0, std::nullopt, std::nullopt,
                            fault.error_code != 0 ? fault.error_code : 0xFFFF,
                            std::string(to_string(fault.kind)) + ": " + fault.description);

@@ -32,6 +32,9 @@ void CommandStore::prepare() {
   conn_.prepare("lower_ack",
                 "INSERT INTO command_acks (robot_id, seq, status, reason, received_at, "
                 "executed_at) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT DO NOTHING");
+  conn_.prepare("lower_event",
+                "INSERT INTO robot_events (robot_id, \"time\", event, detail) "
+                "VALUES ($1, $2, $3, $4) ON CONFLICT DO NOTHING");
 }
 
 std::int64_t CommandStore::last_handled_seq() {
@@ -112,6 +115,17 @@ void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
     copy.end_row();
   }
   copy.finish();
+}
+
+void CommandStore::write_events(const std::vector<EventRow>& events) {
+  if (events.empty()) return;
+  db::Transaction tx(conn_);
+  for (const EventRow& e : events) {
+    conn_.exec_prepared(
+        "lower_event",
+        db::Params().add(robot_id_).add(to_timestamptz(e.time)).add(e.event).add(e.detail));
+  }
+  tx.commit();
 }
 
 void CommandStore::write_odometry(const std::vector<OdometryRow>& rows) {

@@ -39,6 +39,11 @@ LowerDaemon::~LowerDaemon() {
 void LowerDaemon::start() {
   running_ = true;
   if (!records_) records_.emplace(options_.dsn, options_.robot_id);
+  record_event(
+      "started",
+      options_.notify
+          ? "polling every " + std::to_string(options_.poll_period.count()) + " ms, woken by NOTIFY"
+          : "polling every " + std::to_string(options_.poll_period.count()) + " ms, NOTIFY off");
   last_db_ok_ = std::chrono::steady_clock::now();
   schedule_poll(std::chrono::milliseconds(0));
   on_watchdog();
@@ -59,6 +64,9 @@ void LowerDaemon::stop() {
   output_.stop();
   flush_acks();
   hand_over_feedback();
+  record_event("stopped", "executed " + std::to_string(counters_.executed) + ", rejected " +
+                              std::to_string(counters_.rejected) + ", watchdog stops " +
+                              std::to_string(counters_.watchdog_stops));
   // The wheels are stopped already; what the robot did is stored before it goes.
   records_.reset();
 }
@@ -148,6 +156,7 @@ void LowerDaemon::poll() {
     last_db_ok_ = std::chrono::steady_clock::now();
     if (stopped_for_db_) {
       spdlog::info("database reachable again");
+      record_event("database_back", "wheels move again on the next valid command");
       stopped_for_db_ = false;
     }
     if (!fetched.rows.empty()) {
@@ -205,6 +214,8 @@ void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db
         ++counters_.rejected;
       }
       spdlog::info("seq {} fault reset: {}", seq, ok ? "drives re-enabled" : detail);
+      record_event("fault_reset", "seq " + std::to_string(seq) + ": " +
+                                      (ok ? std::string("drives re-enabled") : detail));
     });
     return;
   }
@@ -220,6 +231,7 @@ void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db
   // The lease runs on the robot's steady clock, measured from the database's clock, so clock
   // offsets between robot, host and database do not stretch or cut it.
   lease_deadline_ = std::chrono::steady_clock::now() + (cmd.command.expires_at - db_now);
+  lease_seq_ = cmd.command.seq;
   std::string reason =
       cmd.scaled ? "scaled by " + std::to_string(cmd.scale_factor) + " to respect the motor limit"
                  : "";
@@ -241,6 +253,8 @@ void LowerDaemon::on_watchdog() {
     output_.stop();
     ++counters_.watchdog_stops;
     spdlog::info("command lease expired without a successor: wheels stopped");
+    record_event("lease_expired", "seq " + std::to_string(lease_seq_) +
+                                      " ran out without a successor: wheels stopped");
   }
   if (!stopped_for_db_ && now - last_db_ok_ > options_.db_timeout) {
     stopped_for_db_ = true;
@@ -249,6 +263,9 @@ void LowerDaemon::on_watchdog() {
     ++counters_.watchdog_stops;
     spdlog::warn("database silent for more than {} ms: wheels stopped",
                  options_.db_timeout.count());
+    record_event("database_lost", "silent for more than " +
+                                      std::to_string(options_.db_timeout.count()) +
+                                      " ms: wheels stopped");
   }
   watchdog_timer_.expires_after(kWatchdogPeriod);
   watchdog_timer_.async_wait([this](const boost::system::error_code& ec) {
@@ -269,6 +286,10 @@ void LowerDaemon::record_feedback(int wheel, double velocity_rpm, std::optional<
     odometry_moved_ = true;
     latest_feedback_[wheel - 1] = std::move(row);
   }
+}
+
+void LowerDaemon::record_event(std::string event, std::string detail) {
+  if (records_) records_->add_event({system_now(), std::move(event), std::move(detail)});
 }
 
 void LowerDaemon::hand_over_feedback() {

@@ -62,10 +62,22 @@ void RecordWriter::add_odometry(std::vector<OdometryRow> rows) {
   wake_.notify_one();
 }
 
+void RecordWriter::add_event(EventRow event) {
+  {
+    std::lock_guard lock(mutex_);
+    events_.push_back(std::move(event));
+    while (events_.size() > options_.max_pending_feedback) {
+      events_.pop_front();
+      ++stats_.feedback_dropped;
+    }
+  }
+  wake_.notify_one();
+}
+
 bool RecordWriter::flush(std::chrono::milliseconds limit) {
   std::unique_lock lock(mutex_);
   return idle_.wait_for(lock, limit, [this] {
-    return acks_.empty() && feedback_.empty() && odometry_.empty() && !busy_;
+    return acks_.empty() && feedback_.empty() && odometry_.empty() && events_.empty() && !busy_;
   });
 }
 
@@ -81,7 +93,8 @@ void RecordWriter::run() {
   std::unique_lock lock(mutex_);
   while (true) {
     wake_.wait(lock, [this] {
-      return stop_ || !acks_.empty() || !feedback_.empty() || !odometry_.empty();
+      return stop_ || !acks_.empty() || !feedback_.empty() || !odometry_.empty() ||
+             !events_.empty();
     });
     if (stop_) return;
     std::vector<AckRow> acks(std::make_move_iterator(acks_.begin()),
@@ -90,9 +103,12 @@ void RecordWriter::run() {
                                       std::make_move_iterator(feedback_.end()));
     std::vector<OdometryRow> odometry(std::make_move_iterator(odometry_.begin()),
                                       std::make_move_iterator(odometry_.end()));
+    std::vector<EventRow> events(std::make_move_iterator(events_.begin()),
+                                 std::make_move_iterator(events_.end()));
     acks_.clear();
     feedback_.clear();
     odometry_.clear();
+    events_.clear();
     busy_ = true;
     lock.unlock();
 
@@ -101,6 +117,7 @@ void RecordWriter::run() {
     std::int64_t feedback_stored = 0;
     std::int64_t feedback_refused = 0;
     std::int64_t odometry_stored = 0;
+    std::int64_t events_stored = 0;
     try {
       if (!conn || !conn->ok()) {
         store.reset();
@@ -124,6 +141,14 @@ void RecordWriter::run() {
           return false;
         }
       };
+      const auto event_rows = static_cast<std::int64_t>(events.size());
+      if (store_history(
+              events, [&](const auto& rows) { store->write_events(rows); }, "events")) {
+        events_stored = event_rows;
+      } else {
+        feedback_refused += event_rows;
+      }
+      events.clear();
       const auto feedback_rows = static_cast<std::int64_t>(feedback.size());
       if (store_history(
               feedback, [&](const auto& rows) { store->write_feedback(rows); }, "motor feedback")) {
@@ -155,6 +180,7 @@ void RecordWriter::run() {
     stats_.feedback_written += feedback_stored;
     stats_.feedback_dropped += feedback_refused;
     stats_.odometry_written += odometry_stored;
+    stats_.events_written += events_stored;
     busy_ = false;
     if (!failure) {
       retry_delay = options_.retry_initial;
@@ -169,6 +195,8 @@ void RecordWriter::run() {
                      std::make_move_iterator(feedback.end()));
     odometry_.insert(odometry_.begin(), std::make_move_iterator(odometry.begin()),
                      std::make_move_iterator(odometry.end()));
+    events_.insert(events_.begin(), std::make_move_iterator(events.begin()),
+                   std::make_move_iterator(events.end()));
     while (feedback_.size() > options_.max_pending_feedback) {
       feedback_.pop_front();
       ++stats_.feedback_dropped;

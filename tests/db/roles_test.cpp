@@ -86,6 +86,9 @@ TEST_F(RolesTest, RobotExecutorSeesAndAcksOnlyItsOwnCommands) {
   robot.exec("INSERT INTO odometry VALUES (7, now(), 0.1, 0, 0, 0.2, 0, 0)");
   expect_refused(robot, "INSERT INTO odometry VALUES (8, now(), 0.1, 0, 0, 0.2, 0, 0)");
   EXPECT_EQ(robot.exec("SELECT count(*) FROM odometry").int64(0, 0), 1);
+  robot.exec("INSERT INTO robot_events VALUES (7, now(), 'lease_expired', 'seq 1')");
+  expect_refused(robot, "INSERT INTO robot_events VALUES (8, now(), 'lease_expired', 'seq 1')");
+  expect_refused(robot, "INSERT INTO robot_events VALUES (7, now(), 'exploded', '')");
 }
 
 TEST_F(RolesTest, AnalystReadsEverythingAndWritesNothing) {

@@ -266,6 +266,13 @@ class DriveFaultEndToEnd : public LowerEndToEnd {
         << later->reason;
     EXPECT_NE(later->reason.find(cause), std::string::npos) << later->reason;
     EXPECT_NE(fault->fault_text.find(cause), std::string::npos) << fault->fault_text;
+    // The robot's history says why it stopped.
+    db::Result events = conn_.exec(
+        "SELECT detail FROM robot_events WHERE robot_id = $1 AND event = 'drive_fault' "
+        "ORDER BY \"time\" LIMIT 1",
+        db::Params().add(kRobot));
+    ASSERT_EQ(events.rows(), 1);
+    EXPECT_NE(std::string(events.text(0, 0)).find(cause), std::string::npos) << events.text(0, 0);
   }
 };
 

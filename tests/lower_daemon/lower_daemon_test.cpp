@@ -171,6 +171,17 @@ TEST_F(LowerDaemonTest, WheelsStopWhenTheLeaseExpiresWithoutASuccessor) {
   ASSERT_TRUE(run_until(io_, [&] { return !output_.targets.empty(); }));
   ASSERT_TRUE(run_until(io_, [&] { return daemon.counters().watchdog_stops == 1; }));
   EXPECT_GE(output_.stops, 1);
+  // The reason is in the robot's history too.
+  ASSERT_TRUE(run_until(io_, [&] {
+    return admin.exec("SELECT count(*) FROM robot_events WHERE event = 'lease_expired'")
+               .int64(0, 0) == 1;
+  }));
+  EXPECT_EQ(admin.exec("SELECT detail FROM robot_events WHERE event = 'lease_expired'").text(0, 0),
+            "seq 1 ran out without a successor: wheels stopped");
+  daemon.stop();
+  EXPECT_EQ(
+      admin.exec("SELECT string_agg(event, ',' ORDER BY \"time\") FROM robot_events").text(0, 0),
+      "started,lease_expired,stopped");
 }
 
 TEST_F(LowerDaemonTest, DrivesThatCannotMoveTurnTheCommandIntoARejection) {
@@ -280,6 +291,16 @@ TEST(LowerDaemonOutage, WheelsStopWhenTheDatabaseGoesAwayAndCommandsResumeAfter)
   ASSERT_TRUE(run_until(io, [&] { return output.targets.size() == 2; }));
   db::Connection admin(cluster.dsn());
   ASSERT_TRUE(run_until(io, [&] { return ack_count(admin, 1) == 2; }));
+  // What happened during the outage is stored once the database is back, in order.
+  ASSERT_TRUE(run_until(io, [&] {
+    return admin.exec("SELECT count(*) FROM robot_events WHERE event = 'database_back'")
+               .int64(0, 0) == 1;
+  }));
+  EXPECT_EQ(admin
+                .exec("SELECT string_agg(event, ',' ORDER BY \"time\") FROM robot_events "
+                      "WHERE event LIKE 'database%'")
+                .text(0, 0),
+            "database_lost,database_back");
   daemon.stop();
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <opencv2/videoio.hpp>
 
 #include "relay/perception/scene_synthesizer.hpp"
@@ -145,6 +146,66 @@ TEST(ScoreMask, CountsAgreement) {
   EXPECT_DOUBLE_EQ(none.recall, 0.0);
   EXPECT_THROW(score_mask(truth, cv::Mat::zeros(5, 5, CV_8U)), std::invalid_argument);
   EXPECT_THROW(score_mask(cv::Mat::zeros(10, 10, CV_32F), truth), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace relay::perception
+
+namespace relay::perception {
+namespace {
+
+TEST(MotionDetector, HalfResolutionModelStillFindsTheShapes) {
+  RELAY_REQUIRE_SAMPLE("box.png");
+  MotionDetectorConfig config;
+  config.model_downscale = 2;
+  const MaskScore s = mean_score(config, 25, 10);
+  RecordProperty("precision", std::to_string(s.precision));
+  RecordProperty("recall", std::to_string(s.recall));
+  EXPECT_GT(s.precision, 0.7);
+  EXPECT_GT(s.recall, 0.5);
+  MotionDetectorConfig bad;
+  bad.model_downscale = 0;
+  EXPECT_THROW(MotionDetector{bad}, std::invalid_argument);
+}
+
+TEST(MotionDetector, LeavesTheCallersFrameUntouched) {
+  // The smoothing once ran in place on a frame that shared the caller's pixels.
+  for (const bool gray : {false, true}) {
+    for (const int downscale : {1, 2}) {
+      MotionDetectorConfig config;
+      config.grayscale = gray;
+      config.model_downscale = downscale;
+      MotionDetector detector(config);
+      cv::Mat frame(120, 160, CV_8UC3);
+      cv::randu(frame, 0, 255);
+      const cv::Mat copy = frame.clone();
+      const MotionResult r = detector.apply(frame);
+      EXPECT_EQ(cv::norm(frame, copy, cv::NORM_INF), 0.0) << gray << " " << downscale;
+      EXPECT_EQ(r.foreground_mask.size(), frame.size());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace relay::perception
+
+namespace relay::perception {
+namespace {
+
+TEST(FindBlobs, ReportsFrameCoordinatesAndFiltersByArea) {
+  cv::Mat mask = cv::Mat::zeros(240, 320, CV_8U);
+  mask(cv::Rect(200, 150, 30, 20)).setTo(255);  // 600 px
+  mask(cv::Rect(40, 100, 10, 10)).setTo(255);   // 100 px
+  mask(cv::Rect(300, 10, 2, 2)).setTo(255);     // 4 px, below min area
+  const std::vector<MotionBlob> blobs = find_blobs(mask, 50, 10000);
+  ASSERT_EQ(blobs.size(), 2u);
+  const auto big = std::find_if(blobs.begin(), blobs.end(),
+                                [](const MotionBlob& b) { return b.area_px == 600; });
+  ASSERT_NE(big, blobs.end());
+  EXPECT_EQ(big->box, cv::Rect(200, 150, 30, 20));
+  EXPECT_NEAR(big->centroid.x, 214.5, 1e-9);
+  EXPECT_NEAR(big->centroid.y, 159.5, 1e-9);
+  EXPECT_TRUE(find_blobs(cv::Mat::zeros(240, 320, CV_8U), 1, 10000).empty());
 }
 
 }  // namespace

@@ -209,3 +209,56 @@ TEST(RatioMatch, RejectsMismatchedDescriptors) {
 
 }  // namespace
 }  // namespace relay::perception
+
+namespace relay::perception {
+namespace {
+
+TEST(RatioMatch, AgreesWithABruteForceReferenceOn64DimensionalDescriptors) {
+  cv::RNG rng(7);
+  FeatureSet query, train;
+  query.descriptors.create(60, 64, CV_32F);
+  train.descriptors.create(200, 64, CV_32F);
+  rng.fill(query.descriptors, cv::RNG::UNIFORM, 0.f, 1.f);
+  rng.fill(train.descriptors, cv::RNG::UNIFORM, 0.f, 1.f);
+  // Every query has a noisy copy in train so some matches pass the ratio test.
+  for (int q = 0; q < query.descriptors.rows; ++q) {
+    cv::Mat noise(1, 64, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.f, 0.02f);
+    train.descriptors.row(3 * q) = query.descriptors.row(q) + noise;
+  }
+  for (int q = 0; q < query.descriptors.rows; ++q)
+    query.keypoints.emplace_back(0, 0, 9, -1, 0, 0, q % 2);
+  for (int t = 0; t < train.descriptors.rows; ++t)
+    train.keypoints.emplace_back(0, 0, 9, -1, 0, 0, (t / 3) % 2);
+  for (const bool same_sign : {true, false}) {
+    RatioMatchConfig config;
+    config.same_laplacian_sign = same_sign;
+    std::vector<std::pair<int, int>> expected;
+    for (int q = 0; q < query.descriptors.rows; ++q) {
+      double d1 = 1e30, d2 = 1e30;
+      int best = -1;
+      for (int t = 0; t < train.descriptors.rows; ++t) {
+        if (same_sign && train.keypoints[t].class_id != query.keypoints[q].class_id) continue;
+        const double d = cv::norm(query.descriptors.row(q), train.descriptors.row(t));
+        if (d < d1) {
+          d2 = d1;
+          d1 = d;
+          best = t;
+        } else if (d < d2) {
+          d2 = d;
+        }
+      }
+      if (d1 < config.ratio * d2) expected.emplace_back(q, best);
+    }
+    const std::vector<cv::DMatch> got = ratio_match(query, train, config);
+    ASSERT_EQ(got.size(), expected.size()) << same_sign;
+    ASSERT_GT(got.size(), 40u);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].queryIdx, expected[i].first);
+      EXPECT_EQ(got[i].trainIdx, expected[i].second);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace relay::perception

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <thread>
+#include <vector>
 
 #include "sample_data.hpp"
 
@@ -302,6 +304,111 @@ TEST(Surf, CoarserInitialSamplingStillDetectsAndDescribes) {
   ASSERT_EQ(desc.rows, static_cast<int>(kps.size()));
   for (int r = 0; r < desc.rows; ++r) EXPECT_NEAR(cv::norm(desc.row(r)), 1.0, 1e-4);
   EXPECT_THROW(Surf::create(100.0, 4, 4, false, 0), cv::Exception);
+}
+
+}  // namespace
+}  // namespace relay::perception
+
+namespace relay::perception {
+namespace {
+
+bool same_keypoint(const cv::KeyPoint& a, const cv::KeyPoint& b) {
+  return a.pt == b.pt && a.size == b.size && a.response == b.response && a.class_id == b.class_id &&
+         a.octave == b.octave && a.angle == b.angle;
+}
+
+TEST(Surf, RoiSearchFindsTheFullFrameKeypointsInsideTheRoi) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  const cv::Mat image = test::load_gray("graf1.png");
+  auto surf = Surf::create();
+  const Features full = run(*surf, image);
+  for (const cv::Rect roi : {cv::Rect(217, 141, 301, 237), cv::Rect(0, 0, 260, 200),
+                             cv::Rect(image.cols - 333, image.rows - 251, 333, 251)}) {
+    Features in;
+    surf->detect_and_compute_in(image, roi, in.keypoints, in.descriptors);
+    ASSERT_EQ(in.descriptors.rows, static_cast<int>(in.keypoints.size()));
+    std::vector<int> expected;
+    for (int i = 0; i < static_cast<int>(full.keypoints.size()); ++i) {
+      const cv::KeyPoint& k = full.keypoints[i];
+      if (roi.contains(cv::Point(static_cast<int>(k.pt.x + 0.5f), static_cast<int>(k.pt.y + 0.5f))))
+        expected.push_back(i);
+    }
+    ASSERT_GT(expected.size(), 50u);
+    ASSERT_EQ(in.keypoints.size(), expected.size()) << roi;
+    int compared = 0;
+    for (const int i : expected) {
+      const cv::KeyPoint& k = full.keypoints[i];
+      const auto found = std::find_if(in.keypoints.begin(), in.keypoints.end(),
+                                      [&](const cv::KeyPoint& q) { return q.pt == k.pt; });
+      ASSERT_NE(found, in.keypoints.end()) << roi << " lost " << k.pt;
+      EXPECT_EQ(found->size, k.size);
+      EXPECT_EQ(found->response, k.response);
+      EXPECT_EQ(found->class_id, k.class_id);
+      EXPECT_EQ(found->octave, k.octave);
+      // Fine-scale orientation and descriptor windows stay inside the pixels the ROI search reads.
+      if (k.octave == 0) {
+        const int j = static_cast<int>(found - in.keypoints.begin());
+        EXPECT_EQ(found->angle, k.angle);
+        EXPECT_EQ(cv::norm(in.descriptors.row(j), full.descriptors.row(i), cv::NORM_INF), 0.0);
+        ++compared;
+      }
+    }
+    EXPECT_GT(compared, 20);
+  }
+  std::vector<cv::KeyPoint> none;
+  cv::Mat desc;
+  surf->detect_and_compute_in(image, cv::Rect(-50, -50, 20, 20), none, desc);
+  EXPECT_TRUE(none.empty());
+}
+
+TEST(Surf, ReusedBuffersGiveIdenticalResultsAcrossCalls) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  RELAY_REQUIRE_SAMPLE("box.png");
+  const cv::Mat big = test::load_gray("graf1.png");
+  const cv::Mat small = test::load_gray("box.png");
+  auto surf = Surf::create();
+  const Features first = run(*surf, small);
+  run(*surf, big);  // grows every buffer and leaves other values in them
+  Features window;
+  surf->detect_and_compute_in(big, cv::Rect(100, 80, 200, 150), window.keypoints,
+                              window.descriptors);
+  const Features again = run(*surf, small);
+  const Features fresh = run(*Surf::create(), small);
+  for (const Features* f : {&again, &fresh}) {
+    ASSERT_EQ(f->keypoints.size(), first.keypoints.size());
+    for (std::size_t i = 0; i < first.keypoints.size(); ++i) {
+      EXPECT_TRUE(same_keypoint(f->keypoints[i], first.keypoints[i])) << i;
+    }
+    EXPECT_EQ(cv::norm(f->descriptors, first.descriptors, cv::NORM_INF), 0.0);
+  }
+}
+
+TEST(Surf, ConcurrentCallsOnOneObjectAgree) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const cv::Mat image = test::load_gray("box_in_scene.png");
+  auto surf = Surf::create();
+  const Features reference = run(*Surf::create(), image);
+  std::vector<Features> results(4);
+  std::vector<std::thread> threads;
+  for (Features& r : results) {
+    threads.emplace_back([&surf, &image, &r] { r = run(*surf, image); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const Features& r : results) {
+    ASSERT_EQ(r.keypoints.size(), reference.keypoints.size());
+    EXPECT_EQ(cv::norm(r.descriptors, reference.descriptors, cv::NORM_INF), 0.0);
+  }
+}
+
+TEST(Surf, DefaultThresholdGivesAbout2000KeypointsOnGraf1At640x480) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  cv::Mat g1;
+  cv::resize(test::load_gray("graf1.png"), g1, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+  std::vector<cv::KeyPoint> kps;
+  Surf::create()->detect(g1, kps);
+  // The reference SURF's count at its threshold 400 (see SurfParams::hessian_threshold).
+  EXPECT_GT(kps.size(), 1700u);
+  EXPECT_LT(kps.size(), 2300u);
 }
 
 }  // namespace

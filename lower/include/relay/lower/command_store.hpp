@@ -37,6 +37,15 @@ struct OdometryRow {
   Twist twist;
 };
 
+// One line of the robot's own history (robot_events): event is one of the kinds the schema
+// lists (started, stopped, lease_expired, database_lost, database_back, drive_fault,
+// fault_reset).
+struct EventRow {
+  TimePoint time{};
+  std::string event;
+  std::string detail;
+};
+
 struct FetchedCommands {
   std::vector<Command> rows;  // ascending seq
   TimePoint db_now{};         // the database's clock when it answered
@@ -55,6 +64,8 @@ class CommandStore {
   void write_acks(const std::vector<AckRow>& acks);
   void write_feedback(const std::vector<FeedbackRow>& rows);
   void write_odometry(const std::vector<OdometryRow>& rows);
+  // Idempotent like write_acks().
+  void write_events(const std::vector<EventRow>& events);
 
  private:
   void prepare();

@@ -63,6 +63,10 @@ class LowerDaemon {
                        std::optional<int> statusword, std::optional<int> fault_code,
                        std::string fault_text);
 
+  // One line of the robot's history in robot_events (stored when the database is reachable,
+  // with the time it happened): event is one of the kinds schema/005_robot_events.sql lists.
+  void record_event(std::string event, std::string detail);
+
   const LowerCounters& counters() const { return counters_; }
   std::int64_t last_handled_seq() const { return last_seq_; }
   bool database_ok() const { return store_.has_value(); }
@@ -99,6 +103,7 @@ class LowerDaemon {
   WheelOdometry odometry_;
   bool odometry_moved_ = false;  // a wheel reported since the last odometry row
   std::optional<std::chrono::steady_clock::time_point> lease_deadline_;
+  std::int64_t lease_seq_ = 0;
   std::chrono::steady_clock::time_point last_db_ok_;
   bool stopped_for_db_ = false;
   bool running_ = false;

@@ -14,9 +14,9 @@
 namespace relay::lower {
 
 struct RecordWriterOptions {
-  // Feedback and odometry are history, not safety: past this many waiting rows (of each) the
-  // oldest are dropped (counted) so a long outage cannot exhaust the robot's memory. Acks are
-  // never dropped.
+  // Feedback, odometry and events are history, not safety: past this many waiting rows (of
+  // each) the oldest are dropped (counted) so a long outage cannot exhaust the robot's memory.
+  // Acks are never dropped.
   std::size_t max_pending_feedback = 4000;
   std::chrono::milliseconds retry_initial{50};
   std::chrono::milliseconds retry_max{1000};
@@ -27,14 +27,15 @@ struct RecordWriterStats {
   std::int64_t feedback_written = 0;
   std::int64_t feedback_dropped = 0;  // feedback and odometry rows
   std::int64_t odometry_written = 0;
+  std::int64_t events_written = 0;
   std::int64_t errors = 0;
 };
 
-// Stores the robot's acks, motor feedback and odometry on a thread and a connection of its own. A
-// commit waits for the server's WAL flush (milliseconds, and more on a busy disk); on the CAN loop
-// that wait would delay the next command and the master heartbeat the drives supervise. Acks go
-// first, in the order they were added, and are retried until stored (the insert is idempotent);
-// during an outage everything waits here and the writer reconnects with backoff.
+// Stores the robot's acks, events, motor feedback and odometry on a thread and a connection of its
+// own. A commit waits for the server's WAL flush (milliseconds, and more on a busy disk); on the
+// CAN loop that wait would delay the next command and the master heartbeat the drives supervise.
+// Acks go first, in the order they were added, and are retried until stored (the insert is
+// idempotent); during an outage everything waits here and the writer reconnects with backoff.
 class RecordWriter {
  public:
   RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options = {});
@@ -46,6 +47,7 @@ class RecordWriter {
   void add_acks(std::vector<AckRow> acks);
   void add_feedback(std::vector<FeedbackRow> rows);
   void add_odometry(std::vector<OdometryRow> rows);
+  void add_event(EventRow event);
   // Waits until everything added so far is stored; false when `limit` passed first.
   bool flush(std::chrono::milliseconds limit);
   RecordWriterStats stats() const;
@@ -63,6 +65,7 @@ class RecordWriter {
   std::deque<AckRow> acks_;
   std::deque<FeedbackRow> feedback_;
   std::deque<OdometryRow> odometry_;
+  std::deque<EventRow> events_;
   bool busy_ = false;  // the thread holds a batch it has not stored yet
   bool stop_ = false;
   RecordWriterStats stats_;
