@@ -88,7 +88,12 @@ TEST_F(RolesTest, RobotExecutorSeesAndAcksOnlyItsOwnCommands) {
   EXPECT_EQ(robot.exec("SELECT count(*) FROM odometry").int64(0, 0), 1);
   robot.exec("INSERT INTO robot_events VALUES (7, now(), 'lease_expired', 'seq 1')");
   expect_refused(robot, "INSERT INTO robot_events VALUES (8, now(), 'lease_expired', 'seq 1')");
-  expect_refused(robot, "INSERT INTO robot_events VALUES (7, now(), 'exploded', '')");
+  try {
+    robot.exec("INSERT INTO robot_events VALUES (7, now(), 'exploded', '')");
+    ADD_FAILURE() << "an unknown event kind was stored";
+  } catch (const db::DbError& e) {
+    EXPECT_EQ(e.sqlstate(), "23514") << e.what();  // check_violation
+  }
 }
 
 TEST_F(RolesTest, AnalystReadsEverythingAndWritesNothing) {
