@@ -8,6 +8,10 @@
 namespace relay::perception {
 namespace {
 
+int ceil_div(int a, int b) {
+  return (a + b - 1) / b;
+}
+
 cv::Mat ellipse_kernel(int size_px) {
   return size_px > 1 ? cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(size_px, size_px))
                      : cv::Mat();
@@ -25,6 +29,9 @@ MotionDetector::MotionDetector(MotionDetectorConfig config) : config_(config) {
   }
   if (config_.learning_rate > 1.0) {
     throw std::invalid_argument("MotionDetector: learning_rate must be <= 1 (negative = auto)");
+  }
+  if (config_.model_downscale < 1 || config_.model_downscale > 8) {
+    throw std::invalid_argument("MotionDetector: model_downscale must be in [1, 8]");
   }
   if (config_.min_area_px < 0 || config_.max_area_px < config_.min_area_px) {
     throw std::invalid_argument("MotionDetector: need 0 <= min_area_px <= max_area_px");
@@ -60,16 +67,36 @@ MotionResult MotionDetector::apply(const cv::Mat& frame) {
   }
   cv::Mat input;
   if (config_.grayscale && frame.channels() == 3) {
-    cv::cvtColor(frame, input, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(frame, gray_, cv::COLOR_BGR2GRAY);
+    input = gray_;
   } else if (config_.grayscale && frame.channels() == 4) {
-    cv::cvtColor(frame, input, cv::COLOR_BGRA2GRAY);
+    cv::cvtColor(frame, gray_, cv::COLOR_BGRA2GRAY);
+    input = gray_;
   } else {
     input = frame;
   }
-  if (config_.blur_sigma > 0.0) cv::GaussianBlur(input, input, cv::Size(0, 0), config_.blur_sigma);
+  const int scale = config_.model_downscale;
+  if (scale > 1) {
+    cv::resize(input, small_, cv::Size(ceil_div(input.cols, scale), ceil_div(input.rows, scale)), 0,
+               0, cv::INTER_AREA);
+    input = small_;
+  }
+  // The blur is in model pixels, so its reach in the frame stays the same at any scale.
+  const double sigma = config_.blur_sigma / scale;
+  if (sigma > 0.0) {
+    // Into a buffer of our own: `input` may share the caller's frame, which must stay unblurred
+    // for the feature extraction that follows in the pipeline.
+    cv::GaussianBlur(input, blurred_, cv::Size(0, 0), sigma);
+    input = blurred_;
+  }
 
   MotionResult result;
-  model_->apply(input, result.foreground_mask, config_.learning_rate);
+  if (scale > 1) {
+    model_->apply(input, model_mask_, config_.learning_rate);
+    cv::resize(model_mask_, result.foreground_mask, frame.size(), 0, 0, cv::INTER_NEAREST);
+  } else {
+    model_->apply(input, result.foreground_mask, config_.learning_rate);
+  }
   ++frames_seen_;
   // MOG2 marks shadows 127 when enabled; keep only certain foreground.
   cv::threshold(result.foreground_mask, result.foreground_mask, 200, 255, cv::THRESH_BINARY);
@@ -88,15 +115,21 @@ std::vector<MotionBlob> find_blobs(const cv::Mat& mask, int min_area_px, int max
   std::vector<MotionBlob> blobs;
   if (mask.empty()) return blobs;
   if (mask.type() != CV_8UC1) throw std::invalid_argument("find_blobs: mask must be CV_8UC1");
+  // Labelling scans every pixel twice (2.5 ms at 640x480 even for a nearly empty mask); only the
+  // box around the foreground can hold components, so only that is labelled.
+  const cv::Rect box = cv::boundingRect(mask);
+  if (box.empty()) return blobs;
   cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  const int n = cv::connectedComponentsWithStats(mask(box), labels, stats, centroids, 8, CV_32S);
   for (int i = 1; i < n; ++i) {
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < min_area_px || area > max_area_px) continue;
     MotionBlob blob;
-    blob.box = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+    blob.box = cv::Rect(box.x + stats.at<int>(i, cv::CC_STAT_LEFT),
+                        box.y + stats.at<int>(i, cv::CC_STAT_TOP),
                         stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-    blob.centroid = cv::Point2d(centroids.at<double>(i, 0), centroids.at<double>(i, 1));
+    blob.centroid =
+        cv::Point2d(box.x + centroids.at<double>(i, 0), box.y + centroids.at<double>(i, 1));
     blob.area_px = area;
     blobs.push_back(blob);
   }

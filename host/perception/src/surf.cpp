@@ -6,6 +6,9 @@
 #include <limits>
 #include <mutex>
 #include <opencv2/core/hal/intrin.hpp>
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -14,7 +17,9 @@ namespace {
 
 constexpr int kOrientationBins = 72;        // 5 degree bins
 constexpr int kOrientationSectorBins = 12;  // pi/3 sliding sector
-constexpr int kDescriptorSamples = 20;      // 20 x 20 samples of spacing s over the 20s window
+// Orientation samples are weighted with a Gaussian of this sigma in units of s. Bay et al. give 2s;
+// OpenCV's SURF uses 2.5s, which on graf1 -> graf3 gave 84 instead of 77 correct inliers here.
+constexpr float kOrientationSigma = 2.5f;
 constexpr float kHessianDxyWeight = 0.9f;
 
 // 32-bit sums of 8-bit pixels overflow above this many pixels (255 * 2^23 < 2^31).
@@ -26,11 +31,19 @@ struct IntegralImage {
   int width = 0;
   int height = 0;
 
-  // `storage` is reused between calls: fresh multi-megabyte buffers per frame cost more in page
-  // faults than the box filters themselves.
+  // `storage` is reused between calls and only ever grows: fresh multi-megabyte buffers per frame
+  // cost more in page faults than the box filters themselves. It has a spare row and 16 spare
+  // columns because the deinterleaving vector loads of the coarse layers read up to 15 elements
+  // past the last corner they use.
   IntegralImage(const cv::Mat& gray, cv::Mat& storage) : width(gray.cols), height(gray.rows) {
-    cv::integral(gray, storage, CV_32S);  // (height + 1) x (width + 1)
-    data = storage.ptr<int>();
+    if (storage.rows < height + 2 || storage.cols < width + 1 + 16 || storage.type() != CV_32S) {
+      storage.create(std::max(storage.rows, height + 2), std::max(storage.cols, width + 1 + 16),
+                     CV_32S);
+    }
+    cv::Mat view = storage(cv::Rect(0, 0, width + 1, height + 1));
+    cv::integral(gray, view, CV_32S);  // writes into the view: same size and type
+    CV_Assert(view.data == storage.data);
+    data = view.ptr<int>();
     stride = static_cast<int>(storage.step1());
   }
 
@@ -65,14 +78,18 @@ struct BoxOffsets {
 // The eight boxes of the three second-order box filters of side `size` (= 3 lobes).
 struct HessianFilter {
   BoxOffsets xx_all, xx_mid, yy_all, yy_mid, xy_a, xy_b, xy_c, xy_d;
-  float inv_area = 0.f;
-  int half = 0;  // pixels the filter reaches from its center
+  // Each lobe is normalized by its own area, as in OpenCV's xfeatures2d SURF, so that det(H) and
+  // hence hessian_threshold are on the same scale as there (see SurfParams::hessian_threshold).
+  float inv_area = 0.f;     // 1 / (lobe * (2 lobe - 1)): one lobe of Dxx or Dyy
+  float inv_area_xy = 0.f;  // 1 / lobe^2: one quadrant of Dxy
+  int half = 0;             // pixels the filter reaches from its center
 
   HessianFilter(int stride, int size) {
     const int lobe = size / 3;
     const int b = (size - 1) / 2;
     half = b;
-    inv_area = 1.f / static_cast<float>(size * size);
+    inv_area = 1.f / static_cast<float>(lobe * (2 * lobe - 1));
+    inv_area_xy = 1.f / static_cast<float>(lobe * lobe);
     xx_all = BoxOffsets(stride, -lobe + 1, -b, 2 * lobe - 1, size);
     xx_mid = BoxOffsets(stride, -lobe + 1, -lobe / 2, 2 * lobe - 1, lobe);
     yy_all = BoxOffsets(stride, -b, -lobe + 1, size, 2 * lobe - 1);
@@ -83,46 +100,18 @@ struct HessianFilter {
     xy_d = BoxOffsets(stride, 1, 1, lobe, lobe);
   }
 
-  // Responses at columns [c0, c1] of one row (row points at the integral element of column 0).
-  // kStep 1 gives unit-stride loads the compiler can vectorize; kStep 0 uses `step`.
-  template <int kStep>
-  void eval_row(const int* row, int c0, int c1, float* det, uint8_t* sign, int step = 1) const {
-    const int s = kStep == 0 ? step : kStep;
-    const float w2 = kHessianDxyWeight * kHessianDxyWeight;
-    int c = c0;
-#if CV_SIMD128
-    if constexpr (kStep == 1) {
-      // Four neighbouring centers share every corner offset, so each corner is one vector load.
-      const cv::v_float32x4 v_inv = cv::v_setall_f32(inv_area);
-      const cv::v_float32x4 v_w2 = cv::v_setall_f32(w2);
-      alignas(16) float trace[4];
-      for (; c + 4 <= c1 + 1; c += 4) {
-        const int* p = row + c;
-        const auto box = [p](const BoxOffsets& b) {
-          return cv::v_load(p + b.br) - cv::v_load(p + b.tr) - cv::v_load(p + b.bl) +
-                 cv::v_load(p + b.tl);
-        };
-        const cv::v_int32x4 mid_x = box(xx_mid);
-        const cv::v_int32x4 mid_y = box(yy_mid);
-        const cv::v_float32x4 dxx = cv::v_cvt_f32(box(xx_all) - (mid_x + mid_x + mid_x)) * v_inv;
-        const cv::v_float32x4 dyy = cv::v_cvt_f32(box(yy_all) - (mid_y + mid_y + mid_y)) * v_inv;
-        const cv::v_float32x4 dxy =
-            cv::v_cvt_f32(box(xy_a) + box(xy_b) - box(xy_c) - box(xy_d)) * v_inv;
-        cv::v_store(det + c, dxx * dyy - v_w2 * dxy * dxy);
-        cv::v_store_aligned(trace, dxx + dyy);
-        for (int k = 0; k < 4; ++k) sign[c + k] = trace[k] > 0.f ? 1 : 0;
-      }
-    }
-#endif
-    for (; c <= c1; ++c) {
-      const int* p = row + c * s;
-      const float dxx = static_cast<float>(xx_all.sum(p) - 3 * xx_mid.sum(p)) * inv_area;
-      const float dyy = static_cast<float>(yy_all.sum(p) - 3 * yy_mid.sum(p)) * inv_area;
-      const float dxy =
-          static_cast<float>(xy_a.sum(p) + xy_b.sum(p) - xy_c.sum(p) - xy_d.sum(p)) * inv_area;
-      det[c] = dxx * dyy - w2 * dxy * dxy;
-      sign[c] = (dxx + dyy) > 0.f ? 1 : 0;
-    }
+  // Responses at every `step`-th center of columns [c0, c1] of one row (row points at the integral
+  // element of column 0); det[c] is the response at column c * step.
+  void eval_row(const int* row, int c0, int c1, int step, float* det) const;
+
+  float det_at(const int* p) const {
+    const float dxx = static_cast<float>(xx_all.sum(p) - 3 * xx_mid.sum(p)) * inv_area;
+    const float dyy = static_cast<float>(yy_all.sum(p) - 3 * yy_mid.sum(p)) * inv_area;
+    const float dxy =
+        static_cast<float>(xy_a.sum(p) + xy_b.sum(p) - xy_c.sum(p) - xy_d.sum(p)) * inv_area_xy;
+    // The vector kernels' operation order, so every path gives bit-identical responses and a
+    // sample does not change with the column alignment of the range it is computed in.
+    return dxx * dyy - kHessianDxyWeight * kHessianDxyWeight * dxy * dxy;
   }
 
   // p points at the integral element (y, x) of the filter center.
@@ -130,23 +119,133 @@ struct HessianFilter {
     const float dxx = static_cast<float>(xx_all.sum(p) - 3 * xx_mid.sum(p)) * inv_area;
     const float dyy = static_cast<float>(yy_all.sum(p) - 3 * yy_mid.sum(p)) * inv_area;
     const float dxy =
-        static_cast<float>(xy_a.sum(p) + xy_b.sum(p) - xy_c.sum(p) - xy_d.sum(p)) * inv_area;
+        static_cast<float>(xy_a.sum(p) + xy_b.sum(p) - xy_c.sum(p) - xy_d.sum(p)) * inv_area_xy;
     const float wdxy = kHessianDxyWeight * dxy;
     *det = dxx * dyy - wdxy * wdxy;
     *trace = dxx + dyy;
   }
 };
 
+#if CV_SIMD128
+// Four centers `kStep` apart: one (deinterleaving) vector load per filter corner.
+template <int kStep>
+inline cv::v_int32x4 load_every(const int* p) {
+  if constexpr (kStep == 1) {
+    return cv::v_load(p);
+  } else if constexpr (kStep == 2) {
+    cv::v_int32x4 a, b;
+    cv::v_load_deinterleave(p, a, b);
+    return a;
+  } else {
+    static_assert(kStep == 4);
+    cv::v_int32x4 a, b, c, d;
+    cv::v_load_deinterleave(p, a, b, c, d);
+    return a;
+  }
+}
+
+template <int kStep>
+int eval_row_simd128(const HessianFilter& f, const int* row, int c, int c1, float* det) {
+  const cv::v_float32x4 v_inv = cv::v_setall_f32(f.inv_area);
+  const cv::v_float32x4 v_inv_xy = cv::v_setall_f32(f.inv_area_xy);
+  const cv::v_float32x4 v_w2 = cv::v_setall_f32(kHessianDxyWeight * kHessianDxyWeight);
+  for (; c + 4 <= c1 + 1; c += 4) {
+    const int* p = row + c * kStep;
+    const auto box = [p](const BoxOffsets& b) {
+      return load_every<kStep>(p + b.br) - load_every<kStep>(p + b.tr) -
+             load_every<kStep>(p + b.bl) + load_every<kStep>(p + b.tl);
+    };
+    const cv::v_int32x4 mid_x = box(f.xx_mid);
+    const cv::v_int32x4 mid_y = box(f.yy_mid);
+    const cv::v_float32x4 dxx = cv::v_cvt_f32(box(f.xx_all) - (mid_x + mid_x + mid_x)) * v_inv;
+    const cv::v_float32x4 dyy = cv::v_cvt_f32(box(f.yy_all) - (mid_y + mid_y + mid_y)) * v_inv;
+    const cv::v_float32x4 dxy =
+        cv::v_cvt_f32(box(f.xy_a) + box(f.xy_b) - box(f.xy_c) - box(f.xy_d)) * v_inv_xy;
+    cv::v_store(det + c, dxx * dyy - v_w2 * dxy * dxy);
+  }
+  return c;
+}
+#endif
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define RELAY_SURF_AVX2 1
+// The build targets baseline x86-64, so the 8-wide kernel of the finest (and by far the largest)
+// layers is compiled for AVX2 separately and chosen at run time.
+// A macro rather than a helper: __m256i arguments and returns across functions compiled for
+// different targets change the ABI.
+#define RELAY_SURF_LOAD8(q) _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q))
+#define RELAY_SURF_BOX8(p, b)                                                         \
+  _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_LOAD8((p) + (b).br),  \
+                                                     RELAY_SURF_LOAD8((p) + (b).tr)), \
+                                    RELAY_SURF_LOAD8((p) + (b).bl)),                  \
+                   RELAY_SURF_LOAD8((p) + (b).tl))
+
+__attribute__((target("avx2"))) int eval_row_avx2(const HessianFilter& f, const int* row, int c,
+                                                  int c1, float* det) {
+  const __m256 v_inv = _mm256_set1_ps(f.inv_area);
+  const __m256 v_inv_xy = _mm256_set1_ps(f.inv_area_xy);
+  const __m256 v_w2 = _mm256_set1_ps(kHessianDxyWeight * kHessianDxyWeight);
+  for (; c + 8 <= c1 + 1; c += 8) {
+    const int* p = row + c;
+    const __m256i mid_x = RELAY_SURF_BOX8(p, f.xx_mid);
+    const __m256i mid_y = RELAY_SURF_BOX8(p, f.yy_mid);
+    const __m256i three_x = _mm256_add_epi32(_mm256_add_epi32(mid_x, mid_x), mid_x);
+    const __m256i three_y = _mm256_add_epi32(_mm256_add_epi32(mid_y, mid_y), mid_y);
+    const __m256 dxx = _mm256_mul_ps(
+        _mm256_cvtepi32_ps(_mm256_sub_epi32(RELAY_SURF_BOX8(p, f.xx_all), three_x)), v_inv);
+    const __m256 dyy = _mm256_mul_ps(
+        _mm256_cvtepi32_ps(_mm256_sub_epi32(RELAY_SURF_BOX8(p, f.yy_all), three_y)), v_inv);
+    const __m256i xy = _mm256_sub_epi32(
+        _mm256_sub_epi32(_mm256_add_epi32(RELAY_SURF_BOX8(p, f.xy_a), RELAY_SURF_BOX8(p, f.xy_b)),
+                         RELAY_SURF_BOX8(p, f.xy_c)),
+        RELAY_SURF_BOX8(p, f.xy_d));
+    const __m256 dxy = _mm256_mul_ps(_mm256_cvtepi32_ps(xy), v_inv_xy);
+    _mm256_storeu_ps(det + c, _mm256_sub_ps(_mm256_mul_ps(dxx, dyy),
+                                            _mm256_mul_ps(_mm256_mul_ps(v_w2, dxy), dxy)));
+  }
+  return c;
+}
+#undef RELAY_SURF_BOX8
+#undef RELAY_SURF_LOAD8
+
+bool have_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+#endif
+
+void HessianFilter::eval_row(const int* row, int c0, int c1, int step, float* det) const {
+  int c = c0;
+#ifdef RELAY_SURF_AVX2
+  if (step == 1 && have_avx2()) c = eval_row_avx2(*this, row, c, c1, det);
+#endif
+#if CV_SIMD128
+  if (step == 1) {
+    c = eval_row_simd128<1>(*this, row, c, c1, det);
+  } else if (step == 2) {
+    c = eval_row_simd128<2>(*this, row, c, c1, det);
+  } else if (step == 4) {
+    c = eval_row_simd128<4>(*this, row, c, c1, det);
+  }
+#endif
+  for (; c <= c1; ++c) det[c] = det_at(row + c * step);
+}
+
 struct ResponseLayer {
   int octave = 0;
   int filter_size = 0;
   int step = 1;
-  int cols = 0;
+  int cols = 0;  // samples over the whole integral region
   int rows = 0;
-  // Sample index range whose filter lies fully inside the image: [first, last].
+  // Sample index range whose filter lies fully inside the region: [first, last].
   int first_col = 0, last_col = -1, first_row = 0, last_row = -1;
+  // Index of a finer layer with the same filter size whose samples this one takes every
+  // (step / its step)-th of, or -1 when computed (Bay's sizes repeat across octaves: 15,
+  // 27, 51...).
+  int source = -1;
+  // Only the samples around the requested ROI are computed; the rest keeps stale values and is
+  // never read (no clearing, so the buffers can be reused without touching every page).
   std::vector<float> det;
-  std::vector<uint8_t> positive_trace;
 
   float at(int r, int c) const { return det[static_cast<size_t>(r) * cols + c]; }
 };
@@ -159,6 +258,10 @@ int filter_size(int octave, int interval) {
 
 int ceil_div(int a, int b) {
   return (a + b - 1) / b;
+}
+
+int floor_div(int a, int b) {
+  return a >= 0 ? a / b : -ceil_div(-a, b);
 }
 
 cv::Mat to_gray8(cv::InputArray input) {
@@ -211,6 +314,12 @@ inline void haar(const IntegralImage& ii, int x, int y, int h, float* dx, float*
     *dx = static_cast<float>(right - left);
     *dy = static_cast<float>(bottom - top);
   } else {
+    // Most samples of a keypoint near the border still lie inside: those take the plain path,
+    // which gives the same values there.
+    if (x - h >= 0 && y - h >= 0 && x + h <= ii.width && y + h <= ii.height) {
+      haar<false>(ii, x, y, h, dx, dy);
+      return;
+    }
     const float half_area = static_cast<float>(2 * h * h);
     int al = 0, ar = 0, at = 0, ab = 0;
     const int left = ii.clipped_sum(x - h, y - h, x, y + h, &al);
@@ -249,14 +358,16 @@ struct OrientationSample {
   float weight;
 };
 
-// Sample grid of the orientation assignment: radius 6s at step s, Gaussian sigma 2s.
+// Sample grid of the orientation assignment: radius 6s at step s.
 const std::vector<OrientationSample>& orientation_samples() {
   static const std::vector<OrientationSample> samples = [] {
     std::vector<OrientationSample> out;
     for (int i = -6; i <= 6; ++i) {
       for (int j = -6; j <= 6; ++j) {
         if (i * i + j * j < 36) {
-          out.push_back({i, j, std::exp(-static_cast<float>(i * i + j * j) / (2.f * 2.f * 2.f))});
+          out.push_back({i, j,
+                         std::exp(-static_cast<float>(i * i + j * j) /
+                                  (2.f * kOrientationSigma * kOrientationSigma))});
         }
       }
     }
@@ -265,31 +376,18 @@ const std::vector<OrientationSample>& orientation_samples() {
   return samples;
 }
 
-// Gaussian sigma 3.3s over the 20 x 20 descriptor samples, centers at (k - 9.5) s.
-const std::array<float, kDescriptorSamples * kDescriptorSamples>& descriptor_weights() {
-  static const auto weights = [] {
-    std::array<float, kDescriptorSamples * kDescriptorSamples> w{};
-    constexpr float sigma = 3.3f;
-    for (int v = 0; v < kDescriptorSamples; ++v) {
-      for (int u = 0; u < kDescriptorSamples; ++u) {
-        const float fu = static_cast<float>(u) - 9.5f;
-        const float fv = static_cast<float>(v) - 9.5f;
-        w[v * kDescriptorSamples + u] = std::exp(-(fu * fu + fv * fv) / (2.f * sigma * sigma));
-      }
-    }
-    return w;
-  }();
-  return weights;
-}
-
 template <bool kChecked>
 float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, float s) {
+  // Positions are rounded relative to the keypoint's pixel, so a keypoint gets the same samples
+  // whatever the integral image's origin (ROI searches); kx - ix is exact in float.
+  const int ix = static_cast<int>(std::floor(kx)), iy = static_cast<int>(std::floor(ky));
+  const float fx = kx - static_cast<float>(ix), fy = ky - static_cast<float>(iy);
   const int h = std::max(1, cvRound(2.f * s));  // wavelet side 4s
   std::array<float, kOrientationBins> bin_x{};
   std::array<float, kOrientationBins> bin_y{};
   for (const OrientationSample& smp : orientation_samples()) {
-    const int x = cvRound(kx + static_cast<float>(smp.i) * s);
-    const int y = cvRound(ky + static_cast<float>(smp.j) * s);
+    const int x = ix + cvRound(fx + static_cast<float>(smp.i) * s);
+    const int y = iy + cvRound(fy + static_cast<float>(smp.j) * s);
     float dx = 0.f, dy = 0.f;
     haar<kChecked>(ii, x, y, h, &dx, &dy);
     if (dx == 0.f && dy == 0.f) continue;
@@ -323,46 +421,119 @@ float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, floa
   return angle;
 }
 
-// The 20 x 20 Haar responses are sampled straight from the integral image at rotated positions and
-// the responses themselves are rotated into the keypoint frame (Bay et al. 2008, section 4.2).
+// Descriptor: M-SURF of Agrawal, Konolige and Blas (CenSurE, ECCV 2008) rather than the plain
+// 20s window of Bay et al.: 24 x 24 Haar samples of side 2s at spacing s, 4 x 4 subregions of
+// 9 x 9 samples that overlap their neighbours by 4 samples, each sample weighted by a Gaussian of
+// sigma 2.5s around its subregion's center, and the subregions by a Gaussian of sigma 1.5
+// subregions around the keypoint. The overlap removes the boundary effects of hard subregion edges;
+// on graf1 -> graf3 at 640x480 it raised the ratio-test matches from 78 to 108. Samples are read
+// straight from the integral image at rotated positions and the responses rotated into the
+// keypoint frame (Bay et al. 2008, section 4.2).
+constexpr int kDescriptorSamples = 24;
+constexpr int kSubregionSamples = 9;
+constexpr int kSubregionStride = 5;
+
+// The sample weights are separable, exp(-(a^2 + b^2) / 2 sigma^2) = g(a) g(b), and |g du| = g |du|,
+// so each subregion's four sums are a 9-tap pass along rows and one along columns.
+struct DescriptorWeights {
+  std::array<float, kSubregionSamples> sample{};  // sigma 2.5 samples, per axis
+  std::array<float, 16> subregion{};              // sigma 1.5 subregions
+};
+
+const DescriptorWeights& descriptor_weights() {
+  static const DescriptorWeights w = [] {
+    DescriptorWeights out;
+    for (int a = 0; a < kSubregionSamples; ++a) {
+      const float da = static_cast<float>(a) - 4.f;
+      out.sample[a] = std::exp(-(da * da) / (2.f * 2.5f * 2.5f));
+    }
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) {
+        const float da = static_cast<float>(a) - 1.5f, db = static_cast<float>(b) - 1.5f;
+        out.subregion[a * 4 + b] = std::exp(-(da * da + db * db) / (2.f * 1.5f * 1.5f));
+      }
+    }
+    return out;
+  }();
+  return w;
+}
+
 template <bool kChecked>
 void describe(const IntegralImage& ii, float kx, float ky, float s, float angle_deg, float* out) {
-  const auto& weights = descriptor_weights();
+  const DescriptorWeights& weights = descriptor_weights();
   const int h = std::max(1, cvRound(s));  // wavelet side 2s
   const float theta = angle_deg * static_cast<float>(CV_PI / 180.0);
   const float c = std::cos(theta);
   const float sn = std::sin(theta);
-  std::fill(out, out + 64, 0.f);
-  for (int v = 0; v < kDescriptorSamples; ++v) {
-    const float fv = (static_cast<float>(v) - 9.5f) * s;
-    float* region_row = out + (v / 5) * 16;
-    for (int u = 0; u < kDescriptorSamples; ++u) {
-      const float fu = (static_cast<float>(u) - 9.5f) * s;
-      const int x = cvRound(kx + c * fu - sn * fv);
-      const int y = cvRound(ky + sn * fu + c * fv);
-      float rx = 0.f, ry = 0.f;
-      haar<kChecked>(ii, x, y, h, &rx, &ry);
-      const float w = weights[v * kDescriptorSamples + u];
-      const float du = w * (c * rx + sn * ry);
-      const float dv = w * (-sn * rx + c * ry);
-      float* cell = region_row + (u / 5) * 4;
-      cell[0] += du;
-      cell[1] += dv;
-      cell[2] += std::abs(du);
-      cell[3] += std::abs(dv);
+  // Relative to the keypoint's pixel, as in dominant_orientation_deg.
+  const int ix = static_cast<int>(std::floor(kx)), iy = static_cast<int>(std::floor(ky));
+  const float fx = kx - static_cast<float>(ix), fy = ky - static_cast<float>(iy);
+  constexpr int n = kDescriptorSamples;
+  // Per sample (du, dv, |du|, |dv|): responses along the keypoint's axes and their magnitudes.
+  alignas(16) std::array<float, n * n * 4> samples;
+  {
+    const float start = -0.5f * static_cast<float>(n - 1) * s;  // sample centers at (k - 11.5) s
+    const float step_x = c * s, step_y = sn * s;
+    for (int v = 0; v < n; ++v) {
+      const float fv = start + static_cast<float>(v) * s;
+      // Position of sample (0, v), then steps of s along the keypoint's x axis.
+      const float x0 = fx + c * start - sn * fv;
+      const float y0 = fy + sn * start + c * fv;
+      float* row = samples.data() + v * n * 4;
+      for (int u = 0; u < n; ++u) {
+        const float x = x0 + static_cast<float>(u) * step_x;
+        const float y = y0 + static_cast<float>(u) * step_y;
+        float rx = 0.f, ry = 0.f;
+        haar<kChecked>(ii, ix + cvRound(x), iy + cvRound(y), h, &rx, &ry);
+        const float du = c * rx + sn * ry;
+        const float dv = -sn * rx + c * ry;
+        row[4 * u] = du;
+        row[4 * u + 1] = dv;
+        row[4 * u + 2] = std::abs(du);
+        row[4 * u + 3] = std::abs(dv);
+      }
     }
   }
-  float norm2 = 0.f;
-  for (int k = 0; k < 64; ++k) norm2 += out[k] * out[k];
+  // Rows: each of the 24 rows filtered at the 4 subregion columns.
+  alignas(16) std::array<float, n * 4 * 4> rows;
+  for (int v = 0; v < n; ++v) {
+    const float* row = samples.data() + v * n * 4;
+    for (int ru = 0; ru < 4; ++ru) {
+      cv::v_float32x4 acc = cv::v_setzero_f32();
+      const float* q = row + ru * kSubregionStride * 4;
+      for (int b = 0; b < kSubregionSamples; ++b) {
+        acc = cv::v_fma(cv::v_setall_f32(weights.sample[b]), cv::v_load(q + 4 * b), acc);
+      }
+      cv::v_store(rows.data() + (v * 4 + ru) * 4, acc);
+    }
+  }
+  // Columns, then the subregion weight.
+  cv::v_float32x4 norm = cv::v_setzero_f32();
+  for (int rv = 0; rv < 4; ++rv) {
+    for (int ru = 0; ru < 4; ++ru) {
+      cv::v_float32x4 acc = cv::v_setzero_f32();
+      for (int a = 0; a < kSubregionSamples; ++a) {
+        const float* q = rows.data() + ((rv * kSubregionStride + a) * 4 + ru) * 4;
+        acc = cv::v_fma(cv::v_setall_f32(weights.sample[a]), cv::v_load(q), acc);
+      }
+      acc = acc * cv::v_setall_f32(weights.subregion[rv * 4 + ru]);
+      cv::v_store(out + rv * 16 + ru * 4, acc);
+      norm = cv::v_fma(acc, acc, norm);
+    }
+  }
+  const float norm2 = cv::v_reduce_sum(norm);
   if (norm2 > 0.f) {
     const float inv = 1.f / std::sqrt(norm2);
     for (int k = 0; k < 64; ++k) out[k] *= inv;
+  } else {
+    std::fill(out, out + 64, 0.f);
   }
 }
 
-// Pixels from the keypoint center that orientation and descriptor sampling may touch.
+// Pixels from the keypoint center that descriptor sampling may touch: the 24s window's corner
+// at 12 sqrt(2) s, the wavelet's half side and rounding.
 float footprint_radius(float s) {
-  return 10.f * std::sqrt(2.f) * s + std::max(1.f, s) + 2.f;
+  return 12.f * std::sqrt(2.f) * s + std::max(1.f, s) + 2.f;
 }
 
 bool inside(const IntegralImage& ii, float kx, float ky, float r) {
@@ -389,11 +560,30 @@ bool laplacian_positive(const IntegralImage& ii, const cv::KeyPoint& kp) {
   return trace > 0.f;
 }
 
+struct Band {
+  int layer, row_begin, row_end;
+};
+
+// Buffers kept between calls (integral image, response layers, work lists): fresh multi-megabyte
+// buffers per frame cost more in page faults than the box filters themselves.
+struct SurfBuffers {
+  cv::Mat integral;
+  std::vector<ResponseLayer> layers;
+  std::vector<Band> bands;
+  std::vector<Band> tasks;
+  std::vector<std::vector<cv::KeyPoint>> found;
+};
+
+// Fast-Hessian detector over an integral image of a region of the frame. Keypoints are searched
+// at samples inside `roi` (region coordinates) only; responses are computed there plus one sample
+// of border for the 3x3x3 neighbourhood, reading the region's pixels around the ROI.
 class FastHessian {
  public:
-  FastHessian(const IntegralImage& ii, const SurfParams& p, const cv::Rect& roi,
-              std::vector<ResponseLayer>& layers)
-      : ii_(ii), params_(p), roi_(roi), layers_(layers) {}
+  // `origin`: frame coordinates of the region's top-left pixel, a multiple of every layer's step;
+  // keypoints come out in frame coordinates.
+  FastHessian(const IntegralImage& ii, const SurfParams& p, const cv::Rect& roi, cv::Point origin,
+              int octaves, SurfBuffers& ws)
+      : ii_(ii), params_(p), roi_(roi), origin_(origin), octaves_(octaves), ws_(ws) {}
 
   std::vector<cv::KeyPoint> detect() {
     build_layers();
@@ -401,15 +591,24 @@ class FastHessian {
   }
 
  private:
+  // Samples searched for extrema in a layer of sampling step `step`: the ROI grown by one sample,
+  // since interpolation moves a keypoint by up to one sample (the caller keeps those that end up
+  // inside the ROI).
+  void roi_samples(int step, int* c0, int* c1, int* r0, int* r1) const {
+    *c0 = ceil_div(std::max(0, roi_.x - step), step);
+    *c1 = floor_div(roi_.x + roi_.width - 1 + step, step);
+    *r0 = ceil_div(std::max(0, roi_.y - step), step);
+    *r1 = floor_div(roi_.y + roi_.height - 1 + step, step);
+  }
+
   void build_layers() {
-    const int min_side = std::min(ii_.width, ii_.height);
+    std::vector<ResponseLayer>& layers = ws_.layers;
     std::size_t used = 0;
-    for (int o = 0; o < params_.octaves; ++o) {
-      if (filter_size(o, params_.intervals - 1) > min_side) break;
+    for (int o = 0; o < octaves_; ++o) {
       const int step = params_.initial_sampling_step << o;
       for (int l = 0; l < params_.intervals; ++l) {
-        if (used == layers_.size()) layers_.emplace_back();
-        ResponseLayer& layer = layers_[used++];
+        if (used == layers.size()) layers.emplace_back();
+        ResponseLayer& layer = layers[used++];
         layer.octave = o;
         layer.filter_size = filter_size(o, l);
         layer.step = step;
@@ -420,86 +619,137 @@ class FastHessian {
         layer.last_col = (ii_.width - 1 - b) / step;
         layer.first_row = ceil_div(b, step);
         layer.last_row = (ii_.height - 1 - b) / step;
-        layer.det.assign(static_cast<size_t>(layer.rows) * layer.cols, 0.f);
-        layer.positive_trace.assign(layer.det.size(), 0);
+        // resize keeps the capacity; only growth touches new memory.
+        layer.det.resize(static_cast<size_t>(layer.rows) * layer.cols);
       }
     }
     count_ = static_cast<int>(used);
     if (count_ == 0) return;
 
-    // Work items are bands of rows of every layer so the coarse layers spread across threads too.
-    struct Band {
-      int layer, row_begin, row_end;
-    };
-    std::vector<Band> bands;
-    constexpr int kBandRows = 16;
     for (int li = 0; li < count_; ++li) {
-      const ResponseLayer& layer = layers_[li];
-      const int r0 = std::max(layer.first_row, roi_.y / layer.step);
-      const int r1 = std::min(layer.last_row, (roi_.y + roi_.height - 1) / layer.step);
-      for (int r = r0; r <= r1; r += kBandRows) {
-        bands.push_back({li, r, std::min(r1 + 1, r + kBandRows)});
-      }
-    }
-    cv::parallel_for_(cv::Range(0, static_cast<int>(bands.size())), [&](const cv::Range& range) {
-      for (int k = range.start; k < range.end; ++k) {
-        const Band& band = bands[k];
-        ResponseLayer& layer = layers_[band.layer];
-        const HessianFilter filter(ii_.stride, layer.filter_size);
-        const int c0 = std::max(layer.first_col, roi_.x / layer.step);
-        const int c1 = std::min(layer.last_col, (roi_.x + roi_.width - 1) / layer.step);
-        for (int r = band.row_begin; r < band.row_end; ++r) {
-          const int* row = ii_.data + r * layer.step * ii_.stride;
-          float* det = layer.det.data() + static_cast<size_t>(r) * layer.cols;
-          uint8_t* sign = layer.positive_trace.data() + static_cast<size_t>(r) * layer.cols;
-          if (layer.step == 1) {
-            filter.eval_row<1>(row, c0, c1, det, sign);
-          } else {
-            filter.eval_row<0>(row, c0, c1, det, sign, layer.step);
-          }
+      layers[li].source = -1;
+      for (int lj = 0; lj < li && layers[li].source < 0; ++lj) {
+        if (layers[lj].filter_size == layers[li].filter_size && layers[lj].source < 0) {
+          layers[li].source = lj;
         }
       }
-    });
+    }
+
+    // Work items are bands of rows of every layer so the coarse layers spread across threads too.
+    // First the computed layers, then the subsampled copies of them.
+    std::vector<Band>& bands = ws_.bands;
+    for (const bool copies : {false, true}) {
+      bands.clear();
+      constexpr int kBandRows = 16;
+      for (int li = 0; li < count_; ++li) {
+        const ResponseLayer& layer = layers[li];
+        if ((layer.source >= 0) != copies) continue;
+        int c0, c1, r0, r1;
+        computed_samples(layer, &c0, &c1, &r0, &r1);
+        for (int r = r0; r <= r1; r += kBandRows) {
+          bands.push_back({li, r, std::min(r1 + 1, r + kBandRows)});
+        }
+      }
+      cv::parallel_for_(cv::Range(0, static_cast<int>(bands.size())), [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) {
+          const Band& band = bands[k];
+          ResponseLayer& layer = layers[band.layer];
+          int c0, c1, r0, r1;
+          computed_samples(layer, &c0, &c1, &r0, &r1);
+          if (layer.source >= 0) {
+            const ResponseLayer& src = layers[layer.source];
+            const int f = layer.step / src.step;
+            for (int r = band.row_begin; r < band.row_end; ++r) {
+              const float* in = src.det.data() + static_cast<size_t>(r) * f * src.cols;
+              float* out = layer.det.data() + static_cast<size_t>(r) * layer.cols;
+              for (int c = c0; c <= c1; ++c) out[c] = in[c * f];
+            }
+            continue;
+          }
+          const HessianFilter filter(ii_.stride, layer.filter_size);
+          for (int r = band.row_begin; r < band.row_end; ++r) {
+            const int* row = ii_.data + r * layer.step * ii_.stride;
+            float* det = layer.det.data() + static_cast<size_t>(r) * layer.cols;
+            filter.eval_row(row, c0, c1, layer.step, det);
+          }
+        }
+      });
+    }
+  }
+
+  // Samples of a layer that are computed: the ROI grown by two samples of the coarsest layer, so
+  // every layer covers its 3x3x3 neighbourhoods and a copied layer's source covers the copy.
+  void computed_samples(const ResponseLayer& layer, int* c0, int* c1, int* r0, int* r1) const {
+    const int pad = 2 * (params_.initial_sampling_step << std::max(0, octaves_ - 1));
+    *c0 = std::max(layer.first_col, ceil_div(std::max(0, roi_.x - pad), layer.step));
+    *c1 = std::min(layer.last_col, floor_div(roi_.x + roi_.width - 1 + pad, layer.step));
+    *r0 = std::max(layer.first_row, ceil_div(std::max(0, roi_.y - pad), layer.step));
+    *r1 = std::min(layer.last_row, floor_div(roi_.y + roi_.height - 1 + pad, layer.step));
   }
 
   std::vector<cv::KeyPoint> find_extrema() {
-    struct Task {
-      int layer, row_begin, row_end;
-    };
-    std::vector<Task> tasks;
+    std::vector<Band>& tasks = ws_.tasks;
+    tasks.clear();
     constexpr int kBandRows = 32;
     for (int li = 0; li < count_; ++li) {
       const int l = li % params_.intervals;
       if (l == 0 || l == params_.intervals - 1) continue;
-      const ResponseLayer& above = layers_[li + 1];
-      for (int r = above.first_row + 1; r <= above.last_row - 1; r += kBandRows) {
-        tasks.push_back({li, r, std::min(above.last_row, r + kBandRows)});
+      const ResponseLayer& above = ws_.layers[li + 1];
+      int c0, c1, r0, r1;
+      roi_samples(above.step, &c0, &c1, &r0, &r1);
+      const int rb = std::max(above.first_row + 1, r0);
+      const int re = std::min(above.last_row - 1, r1);
+      for (int r = rb; r <= re; r += kBandRows) {
+        tasks.push_back({li, r, std::min(re + 1, r + kBandRows)});
       }
     }
-    std::vector<std::vector<cv::KeyPoint>> found(tasks.size());
+    std::vector<std::vector<cv::KeyPoint>>& found = ws_.found;
+    if (found.size() < tasks.size()) found.resize(tasks.size());
+    for (std::size_t k = 0; k < tasks.size(); ++k) found[k].clear();
     cv::parallel_for_(cv::Range(0, static_cast<int>(tasks.size())), [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k)
         scan(tasks[k].layer, tasks[k].row_begin, tasks[k].row_end, found[k]);
     });
+    std::size_t total = 0;
+    for (std::size_t k = 0; k < tasks.size(); ++k) total += found[k].size();
     std::vector<cv::KeyPoint> keypoints;
-    for (auto& part : found) keypoints.insert(keypoints.end(), part.begin(), part.end());
+    keypoints.reserve(total);
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      keypoints.insert(keypoints.end(), found[k].begin(), found[k].end());
+    }
     return keypoints;
   }
 
   void scan(int li, int row_begin, int row_end, std::vector<cv::KeyPoint>& out) const {
-    const ResponseLayer& below = layers_[li - 1];
-    const ResponseLayer& mid = layers_[li];
-    const ResponseLayer& above = layers_[li + 1];
+    const ResponseLayer& below = ws_.layers[li - 1];
+    const ResponseLayer& mid = ws_.layers[li];
+    const ResponseLayer& above = ws_.layers[li + 1];
     const float threshold = static_cast<float>(params_.hessian_threshold);
     const int cols = mid.cols;
+    int c0, c1, r0, r1;
+    roi_samples(above.step, &c0, &c1, &r0, &r1);
+    c0 = std::max(above.first_col + 1, c0);
+    c1 = std::min(above.last_col - 1, c1);
     for (int r = row_begin; r < row_end; ++r) {
-      for (int c = above.first_col + 1; c <= above.last_col - 1; ++c) {
-        const float v = mid.at(r, c);
-        if (v <= threshold) continue;
-        if (!is_strict_max(v, r, c, below, mid, above, cols)) continue;
-        interpolate(li, r, c, out);
+      const float* row = mid.det.data() + static_cast<size_t>(r) * cols;
+      int c = c0;
+#if CV_SIMD128
+      // Nearly every sample is below the threshold: test four at a time and skip them together.
+      const cv::v_float32x4 v_threshold = cv::v_setall_f32(threshold);
+      for (; c + 4 <= c1 + 1; c += 4) {
+        if (!cv::v_check_any(cv::v_load(row + c) > v_threshold)) continue;
+        for (int k = c; k < c + 4; ++k) check(row[k], li, r, k, below, mid, above, cols, out);
       }
+#endif
+      for (; c <= c1; ++c) check(row[c], li, r, c, below, mid, above, cols, out);
     }
+  }
+
+  void check(float v, int li, int r, int c, const ResponseLayer& below, const ResponseLayer& mid,
+             const ResponseLayer& above, int cols, std::vector<cv::KeyPoint>& out) const {
+    if (v <= static_cast<float>(params_.hessian_threshold)) return;
+    if (!is_strict_max(v, r, c, below, mid, above, cols)) return;
+    interpolate(li, r, c, out);
   }
 
   static bool is_strict_max(float v, int r, int c, const ResponseLayer& below,
@@ -518,9 +768,9 @@ class FastHessian {
   }
 
   void interpolate(int li, int r, int c, std::vector<cv::KeyPoint>& out) const {
-    const ResponseLayer& b = layers_[li - 1];
-    const ResponseLayer& m = layers_[li];
-    const ResponseLayer& a = layers_[li + 1];
+    const ResponseLayer& b = ws_.layers[li - 1];
+    const ResponseLayer& m = ws_.layers[li];
+    const ResponseLayer& a = ws_.layers[li + 1];
     const double v = m.at(r, c);
     const cv::Vec3d grad((m.at(r, c + 1) - m.at(r, c - 1)) / 2.0,
                          (m.at(r + 1, c) - m.at(r - 1, c)) / 2.0, (a.at(r, c) - b.at(r, c)) / 2.0);
@@ -537,31 +787,28 @@ class FastHessian {
     if (std::abs(offset[0]) > 1.0 || std::abs(offset[1]) > 1.0 || std::abs(offset[2]) > 1.0) {
       return;
     }
-    const float x = static_cast<float>((c + offset[0]) * m.step);
-    const float y = static_cast<float>((r + offset[1]) * m.step);
+    // From the frame's sample index, so a ROI search computes the very same float as a full-frame
+    // one.
+    const float x = static_cast<float>((c + origin_.x / m.step + offset[0]) * m.step);
+    const float y = static_cast<float>((r + origin_.y / m.step + offset[1]) * m.step);
     const float size =
         static_cast<float>(m.filter_size + offset[2] * (a.filter_size - m.filter_size));
-    const int positive = m.positive_trace[static_cast<size_t>(r) * m.cols + c];
+    // The Laplacian's sign only at keypoints, not for every sample.
+    const HessianFilter filter(ii_.stride, m.filter_size);
+    float det = 0.f, trace = 0.f;
+    filter.eval(ii_.data + r * m.step * ii_.stride + c * m.step, &det, &trace);
+    const int positive = trace > 0.f ? 1 : 0;
     out.emplace_back(x, y, size, 0.f, static_cast<float>(v), m.octave, positive);
   }
 
   const IntegralImage& ii_;
   const SurfParams& params_;
   cv::Rect roi_;
-  std::vector<ResponseLayer>& layers_;  // the first count_ entries are this image's layers
-  int count_ = 0;
+  cv::Point origin_;
+  int octaves_;
+  SurfBuffers& ws_;
+  int count_ = 0;  // the first count_ entries of ws_.layers are this image's layers
 };
-
-// Per calling thread, so one Surf object stays usable from several threads at once.
-struct Scratch {
-  cv::Mat integral;
-  std::vector<ResponseLayer> layers;
-};
-
-Scratch& scratch() {
-  thread_local Scratch s;
-  return s;
-}
 
 void validate(const SurfParams& p) {
   if (p.hessian_threshold < 0.0) {
@@ -579,11 +826,39 @@ void validate(const SurfParams& p) {
   }
 }
 
+// Octaves whose largest filter fits the frame's shorter side; from the whole frame, not a ROI, so
+// a ROI search looks at the same scales as a full-frame one.
+int usable_octaves(const SurfParams& p, cv::Size frame) {
+  const int min_side = std::min(frame.width, frame.height);
+  int o = 0;
+  while (o < p.octaves && filter_size(o, p.intervals - 1) <= min_side) ++o;
+  return o;
+}
+
+// Pixels around a ROI that the integral region must include so that responses, their 3x3x3
+// neighbourhood and the descriptors of the finer scales equal those of a full-frame run.
+int roi_reach(const SurfParams& p, int octaves) {
+  if (octaves == 0) return 0;
+  const int top_step = p.initial_sampling_step << (octaves - 1);
+  const int filter_reach = filter_size(octaves - 1, p.intervals - 1) / 2 + 2 * top_step;
+  // Descriptors of the first octave (s <= 1.2 * 27 / 9) stay unclipped; coarser keypoints near the
+  // region's edge fall back to clipped wavelets.
+  const float s0 = 1.2f * static_cast<float>(filter_size(0, p.intervals - 1)) / 9.f;
+  const int descriptor_reach = static_cast<int>(std::ceil(footprint_radius(s0)));
+  return std::max(filter_reach, descriptor_reach);
+}
+
 }  // namespace
 
-Surf::Surf(const SurfParams& params) : params_(params) {
+struct Surf::Workspace {
+  SurfBuffers buffers;
+};
+
+Surf::Surf(const SurfParams& params) : params_(params), workspace_(std::make_unique<Workspace>()) {
   validate(params_);
 }
+
+Surf::~Surf() = default;
 
 cv::Ptr<Surf> Surf::create(const SurfParams& params) {
   return cv::makePtr<Surf>(params);
@@ -608,49 +883,107 @@ void Surf::set_params(const SurfParams& params) {
 void Surf::detectAndCompute(cv::InputArray image, cv::InputArray mask,
                             std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
                             bool useProvidedKeypoints) {
+  run(image, cv::Rect(), mask, keypoints, descriptors, useProvidedKeypoints);
+}
+
+void Surf::detect_and_compute_in(cv::InputArray image, const cv::Rect& roi,
+                                 std::vector<cv::KeyPoint>& keypoints,
+                                 cv::OutputArray descriptors) {
+  const cv::Rect clipped = roi & cv::Rect(0, 0, image.cols(), image.rows());
+  if (clipped.empty()) {
+    keypoints.clear();
+    if (descriptors.needed()) descriptors.release();
+    return;
+  }
+  run(image, clipped, cv::noArray(), keypoints, descriptors, false);
+}
+
+void Surf::run(cv::InputArray image, cv::Rect roi, cv::InputArray mask,
+               std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
+               bool useProvidedKeypoints) {
   if (image.empty()) {
     keypoints.clear();  // nothing can be detected or described in an empty image
     if (descriptors.needed()) descriptors.release();
     return;
   }
-  const cv::Mat gray = to_gray8(image);
-  if (static_cast<double>(gray.total()) > kMaxPixels) {
+  const cv::Mat input = image.getMat();
+  const cv::Rect full(0, 0, input.cols, input.rows);
+  if (static_cast<double>(full.area()) > kMaxPixels) {
     CV_Error(cv::Error::StsOutOfRange,
              "relay::perception::Surf: image larger than 8 Mpixel would overflow the integral");
   }
   cv::Mat mask_mat;
   if (!mask.empty()) {
     mask_mat = mask.getMat();
-    if (mask_mat.type() != CV_8UC1 || mask_mat.size() != gray.size()) {
+    if (mask_mat.type() != CV_8UC1 || mask_mat.size() != full.size()) {
       CV_Error(cv::Error::StsBadSize,
                "relay::perception::Surf: mask must be CV_8UC1 of the image size");
     }
+    // Responses outside the mask's bounding box cannot produce keypoints inside the mask.
+    roi = cv::boundingRect(mask_mat);
+    if (roi.empty()) {
+      keypoints.clear();
+      if (descriptors.needed()) descriptors.release();
+      return;
+    }
   }
-  Scratch& buffers = scratch();
+  if (roi.empty() || useProvidedKeypoints) roi = full;
+
+  // One workspace per Surf; a second thread calling the same object meanwhile gets temporary
+  // buffers instead of waiting (correct, only slower).
+  std::unique_lock<std::mutex> lock(workspace_mutex_, std::try_to_lock);
+  std::unique_ptr<Workspace> temporary;
+  Workspace* ws = workspace_.get();
+  if (!lock.owns_lock()) {
+    temporary = std::make_unique<Workspace>();
+    ws = temporary.get();
+  }
+  SurfBuffers& buffers = ws->buffers;
+
+  const int octaves = usable_octaves(params_, full.size());
+  // The integral image covers the ROI plus what its filters and descriptors reach, with an origin
+  // on the coarsest sampling grid so that every layer samples the same pixels as a full-frame run.
+  cv::Rect region = full;
+  if (roi != full) {
+    const int reach = roi_reach(params_, octaves);
+    const int align = params_.initial_sampling_step << std::max(0, octaves - 1);
+    const int x0 = std::max(0, floor_div(roi.x - reach, align) * align);
+    const int y0 = std::max(0, floor_div(roi.y - reach, align) * align);
+    const int x1 = std::min(full.width, roi.x + roi.width + reach);
+    const int y1 = std::min(full.height, roi.y + roi.height + reach);
+    region = cv::Rect(x0, y0, x1 - x0, y1 - y0);
+  }
+  // Only the region is converted (a color frame's window search converts the window, not all).
+  const cv::Mat gray = to_gray8(input(region));
   const IntegralImage ii(gray, buffers.integral);
+  const cv::Point2f origin(static_cast<float>(region.x), static_cast<float>(region.y));
 
   if (!useProvidedKeypoints) {
-    cv::Rect roi(0, 0, gray.cols, gray.rows);
-    if (!mask_mat.empty()) {
-      // Responses outside the mask's bounding box (grown by the largest filter reach) cannot
-      // produce keypoints inside the mask, so they are not computed at all.
-      const cv::Rect box = cv::boundingRect(mask_mat);
-      if (box.empty()) {
-        keypoints.clear();
-        if (descriptors.needed()) descriptors.release();
-        return;
-      }
-      const int grow = filter_size(params_.octaves - 1, params_.intervals - 1) / 2 +
-                       (params_.initial_sampling_step << (params_.octaves - 1));
-      roi = cv::Rect(box.x - grow, box.y - grow, box.width + 2 * grow, box.height + 2 * grow) &
-            cv::Rect(0, 0, gray.cols, gray.rows);
-    }
-    FastHessian hessian(ii, params_, roi, buffers.layers);
+    const cv::Rect local_roi(roi.x - region.x, roi.y - region.y, roi.width, roi.height);
+    FastHessian hessian(ii, params_, local_roi, region.tl(), octaves, buffers);
     keypoints = hessian.detect();
-    if (!mask_mat.empty()) cv::KeyPointsFilter::runByPixelsMask(keypoints, mask_mat);
+    // Keep the keypoints whose rounded position (the pixel a mask would be read at) is in the ROI.
+    if (roi != full && mask_mat.empty()) {
+      keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
+                                     [&](const cv::KeyPoint& kp) {
+                                       const cv::Point p(static_cast<int>(kp.pt.x + 0.5f),
+                                                         static_cast<int>(kp.pt.y + 0.5f));
+                                       return !roi.contains(p);
+                                     }),
+                      keypoints.end());
+    }
+    if (!mask_mat.empty()) {
+      keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
+                                     [&](const cv::KeyPoint& kp) {
+                                       const int x = static_cast<int>(kp.pt.x + 0.5f);
+                                       const int y = static_cast<int>(kp.pt.y + 0.5f);
+                                       return mask_mat.at<uchar>(y, x) == 0;
+                                     }),
+                      keypoints.end());
+    }
   } else {
-    const float w = static_cast<float>(gray.cols);
-    const float h = static_cast<float>(gray.rows);
+    const float w = static_cast<float>(full.width);
+    const float h = static_cast<float>(full.height);
     keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
                                    [&](const cv::KeyPoint& kp) {
                                      return !(kp.pt.x >= 0.f && kp.pt.y >= 0.f && kp.pt.x < w &&
@@ -664,29 +997,33 @@ void Surf::detectAndCompute(cv::InputArray image, cv::InputArray mask,
 
   const bool want_descriptors = descriptors.needed();
   cv::Mat desc;
-  if (want_descriptors) desc.create(static_cast<int>(keypoints.size()), 64, CV_32F);
+  if (want_descriptors) {
+    descriptors.create(static_cast<int>(keypoints.size()), 64, CV_32F);
+    desc = descriptors.getMat();
+  }
   const bool upright = params_.upright;
   cv::parallel_for_(cv::Range(0, static_cast<int>(keypoints.size())), [&](const cv::Range& range) {
     for (int k = range.start; k < range.end; ++k) {
       cv::KeyPoint& kp = keypoints[k];
       const float s = 1.2f * kp.size / 9.f;
+      // Region coordinates; exact, as the origin is integral and well below 2^24.
+      const cv::Point2f p = kp.pt - origin;
       if (upright) {
         kp.angle = 0.f;
-      } else if (inside(ii, kp.pt.x, kp.pt.y, orientation_radius(s))) {
-        kp.angle = dominant_orientation_deg<false>(ii, kp.pt.x, kp.pt.y, s);
+      } else if (inside(ii, p.x, p.y, orientation_radius(s))) {
+        kp.angle = dominant_orientation_deg<false>(ii, p.x, p.y, s);
       } else {
-        kp.angle = dominant_orientation_deg<true>(ii, kp.pt.x, kp.pt.y, s);
+        kp.angle = dominant_orientation_deg<true>(ii, p.x, p.y, s);
       }
       if (!want_descriptors) continue;
       float* out = desc.ptr<float>(k);
-      if (inside(ii, kp.pt.x, kp.pt.y, footprint_radius(s))) {
-        describe<false>(ii, kp.pt.x, kp.pt.y, s, kp.angle, out);
+      if (inside(ii, p.x, p.y, footprint_radius(s))) {
+        describe<false>(ii, p.x, p.y, s, kp.angle, out);
       } else {
-        describe<true>(ii, kp.pt.x, kp.pt.y, s, kp.angle, out);
+        describe<true>(ii, p.x, p.y, s, kp.angle, out);
       }
     }
   });
-  if (want_descriptors) desc.copyTo(descriptors);
 }
 
 }  // namespace relay::perception

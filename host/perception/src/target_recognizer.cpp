@@ -75,6 +75,18 @@ FeatureSet TargetRecognizer::extract(const cv::Mat& image, const cv::Rect& roi_i
   if (!mask.empty() && mask.size() != image.size()) {
     throw std::invalid_argument("TargetRecognizer::extract: mask size differs from the image");
   }
+  if (auto* surf = dynamic_cast<Surf*>(features_.get()); surf != nullptr && roi != full) {
+    // Our SURF searches the ROI in place: its filters and descriptors see the pixels around the
+    // window instead of a cropped border, and only the ROI's responses are computed.
+    if (mask.empty()) {
+      surf->detect_and_compute_in(image, roi, out.keypoints, out.descriptors);
+    } else {
+      cv::Mat roi_mask = cv::Mat::zeros(mask.size(), CV_8U);
+      mask(roi).copyTo(roi_mask(roi));
+      surf->detectAndCompute(image, roi_mask, out.keypoints, out.descriptors);
+    }
+    return out;
+  }
   const cv::Mat crop = image(roi);
   const cv::Mat crop_mask = mask.empty() ? cv::Mat() : mask(roi);
   features_->detectAndCompute(crop, crop_mask, out.keypoints, out.descriptors);

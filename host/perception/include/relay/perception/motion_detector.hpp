@@ -28,6 +28,10 @@ struct MotionDetectorConfig {
   // Model intensity only: about half the time of BGR, but shapes whose gray level matches the
   // background are missed (measured recall on synthesized scenes drops from ~0.8 to ~0.5).
   bool grayscale = false;
+  // The mixture model runs on the frame shrunk by this factor (INTER_AREA) and its mask is scaled
+  // back (nearest) before morphology. 2 quarters the GMM's cost, the largest of the per-frame
+  // chain; the mask then resolves 2 px, plenty for blobs of min_area_px. Must be 1 to 8.
+  int model_downscale = 1;
   double blur_sigma = 1.0;
   int open_kernel_px = 3;
   int close_kernel_px = 7;
@@ -63,6 +67,10 @@ class MotionDetector {
   cv::Ptr<cv::BackgroundSubtractor> model_;
   cv::Mat open_kernel_;
   cv::Mat close_kernel_;
+  cv::Mat gray_;   // per-frame buffers, reused
+  cv::Mat small_;  // frame at model resolution
+  cv::Mat blurred_;
+  cv::Mat model_mask_;  // mask at model resolution, reused
   cv::Size frame_size_;
   std::uint64_t frames_seen_ = 0;
 };

@@ -23,7 +23,13 @@
 namespace relay::perception {
 
 struct PipelineConfig {
-  MotionDetectorConfig motion{};
+  // The background model runs at half resolution (MotionDetectorConfig::model_downscale): it is
+  // the costliest stage at full size and blobs need no finer mask.
+  MotionDetectorConfig motion = [] {
+    MotionDetectorConfig m;
+    m.model_downscale = 2;
+    return m;
+  }();
   RecognizerConfig recognizer{};
   AttentionConfig attention{};
   ObstacleConfig obstacles{};

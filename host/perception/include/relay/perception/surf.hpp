@@ -14,16 +14,20 @@
 //   * KeyPoint::class_id sign of the Laplacian (trace of H): 1 if trace > 0 (dark blob on a bright
 //                        background), 0 otherwise. Matching only needs to compare features of equal
 //                        class_id.
+#include <memory>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
 namespace relay::perception {
 
 struct SurfParams {
-  // Threshold on det(H), box responses on 0..255 intensities normalized by the filter area
-  // (side^2) as in Bay et al. Not on the scale of xfeatures2d SURF's threshold, which normalizes
-  // differently. 40 gives some 500 to 2000 points on a textured 640x480 frame.
-  double hessian_threshold = 40.0;
+  // Threshold on det(H) = Dxx Dyy - (0.9 Dxy)^2 of 0..255 intensities, each lobe of a box filter
+  // normalized by its own area: the scale of OpenCV's xfeatures2d SURF hessianThreshold (the
+  // reference), so thresholds carry over. 400 is the value OpenCV's tutorials use; here it gives
+  // about 2000 keypoints on graf1 resized to 640x480, as the reference does. (Normalizing by the
+  // whole filter area, side^2, as Bay et al. write it, makes det(H) 20 to 29 times smaller.)
+  double hessian_threshold = 400.0;
   int octaves = 4;
   // Filter sizes per octave; extrema are searched in the inner intervals - 2 layers. Must be >= 3.
   int intervals = 4;
@@ -36,6 +40,7 @@ struct SurfParams {
 class Surf : public cv::Feature2D {
  public:
   explicit Surf(const SurfParams& params = {});
+  ~Surf() override;
 
   static cv::Ptr<Surf> create(const SurfParams& params = {});
   static cv::Ptr<Surf> create(double hessian_threshold, int octaves = 4, int intervals = 4,
@@ -51,6 +56,14 @@ class Surf : public cv::Feature2D {
                         std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
                         bool useProvidedKeypoints = false) override;
 
+  // Keypoints of `image` whose position lies in `roi` (clipped to the image), in full-image
+  // coordinates. Only the ROI's responses are computed, but filters and descriptors read the
+  // pixels around it, so the result equals the full-frame keypoints inside the ROI (descriptors of
+  // coarse keypoints whose window leaves the read region excepted) without a cropped image's
+  // border effects. The window of attention uses it.
+  void detect_and_compute_in(cv::InputArray image, const cv::Rect& roi,
+                             std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors);
+
   int descriptorSize() const override { return 64; }
   int descriptorType() const override { return CV_32F; }
   int defaultNorm() const override { return cv::NORM_L2; }
@@ -61,7 +74,17 @@ class Surf : public cv::Feature2D {
   void set_params(const SurfParams& params);
 
  private:
+  struct Workspace;
+
+  void run(cv::InputArray image, cv::Rect roi, cv::InputArray mask,
+           std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
+           bool useProvidedKeypoints);
+
   SurfParams params_;
+  // Integral image, response layers and work lists reused across calls (see surf.cpp); the mutex
+  // keeps concurrent calls on one object from sharing them.
+  std::unique_ptr<Workspace> workspace_;
+  std::mutex workspace_mutex_;
 };
 
 }  // namespace relay::perception

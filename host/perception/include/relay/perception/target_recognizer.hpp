@@ -56,8 +56,9 @@ class TargetRecognizer {
   TargetRecognizer(const cv::Mat& template_image, RecognizerConfig config = {},
                    cv::Ptr<cv::Feature2D> features = nullptr);
 
-  // Features of `image` restricted to `roi` (cropped, so only the ROI is processed) and to the
-  // nonzero pixels of `mask` (full-image size) if given; keypoints in full-image coordinates.
+  // Features of `image` restricted to `roi` and to the nonzero pixels of `mask` (full-image size)
+  // if given; keypoints in full-image coordinates. Only the ROI is processed: our Surf searches it
+  // in place (Surf::detect_and_compute_in), any other Feature2D gets the cropped ROI.
   FeatureSet extract(const cv::Mat& image, const cv::Rect& roi = {},
                      const cv::Mat& mask = {}) const;
 
