@@ -44,10 +44,12 @@ TEST_F(AttentionTrackerTest, SearchesFullFrameFirstThenOnlyTheWindow) {
     ASSERT_TRUE(r.window.has_value());
     EXPECT_EQ(*r.window, r.recognition.window);
     if (i > 0) {
-      // Features came only from the window grown by its margin.
+      // Features came only from the window grown by its margin: a keypoint belongs to the
+      // pixel its position rounds to, as a mask is read (Surf::detect_and_compute_in).
       EXPECT_LT(r.search_region.area(), f.image.size().area() / 2);
       for (const cv::KeyPoint& kp : r.recognition.scene_points) {
-        EXPECT_TRUE(r.search_region.contains(cv::Point(cvFloor(kp.pt.x), cvFloor(kp.pt.y))));
+        EXPECT_TRUE(r.search_region.contains(cv::Point(cvRound(kp.pt.x), cvRound(kp.pt.y))))
+            << kp.pt << " outside " << r.search_region;
       }
     }
   }

@@ -151,6 +151,9 @@ TEST(TargetRecognizer, RejectsBadConfigurationAndInput) {
   bad = {};
   bad.matching.ratio = 1.5;
   EXPECT_THROW(TargetRecognizer(box, bad), std::invalid_argument);
+  bad = {};
+  bad.window_max_keypoints = -1;
+  EXPECT_THROW(TargetRecognizer(box, bad), std::invalid_argument);
   const TargetRecognizer recognizer(box);
   EXPECT_FALSE(recognizer.recognize(cv::Mat()).recognized);
   EXPECT_FALSE(recognizer.recognize(cv::Mat(480, 640, CV_8U, cv::Scalar(0))).recognized);

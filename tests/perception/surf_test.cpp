@@ -361,6 +361,35 @@ TEST(Surf, RoiSearchFindsTheFullFrameKeypointsInsideTheRoi) {
   EXPECT_TRUE(none.empty());
 }
 
+TEST(Surf, AWindowSearchWithACapKeepsItsStrongestKeypointsUnchanged) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  const cv::Mat image = test::load_gray("graf1.png");
+  auto surf = Surf::create();
+  const cv::Rect roi(217, 141, 301, 237);
+  Features all;
+  surf->detect_and_compute_in(image, roi, all.keypoints, all.descriptors);
+  ASSERT_GT(all.keypoints.size(), 150u);
+  Features capped;
+  surf->detect_and_compute_in(image, roi, capped.keypoints, capped.descriptors, 150);
+  ASSERT_EQ(capped.keypoints.size(), 150u);
+  ASSERT_EQ(capped.descriptors.rows, 150);
+  std::vector<float> responses;
+  for (const cv::KeyPoint& k : all.keypoints) responses.push_back(k.response);
+  std::sort(responses.begin(), responses.end(), std::greater<>());
+  for (int j = 0; j < 150; ++j) {
+    const cv::KeyPoint& k = capped.keypoints[j];
+    // Among the strongest (ties at the cut may go either way) ...
+    EXPECT_GE(k.response, responses[149]);
+    // ... and described exactly as without the cap.
+    const auto found = std::find_if(all.keypoints.begin(), all.keypoints.end(),
+                                    [&](const cv::KeyPoint& q) { return q.pt == k.pt; });
+    ASSERT_NE(found, all.keypoints.end());
+    const int i = static_cast<int>(found - all.keypoints.begin());
+    EXPECT_EQ(found->angle, k.angle);
+    EXPECT_EQ(cv::norm(capped.descriptors.row(j), all.descriptors.row(i), cv::NORM_INF), 0.0);
+  }
+}
+
 TEST(Surf, ReusedBuffersGiveIdenticalResultsAcrossCalls) {
   RELAY_REQUIRE_SAMPLE("graf1.png");
   RELAY_REQUIRE_SAMPLE("box.png");

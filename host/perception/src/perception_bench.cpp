@@ -241,7 +241,8 @@ std::vector<DetectorTiming> bench_detectors(const BenchFrames& b, const cv::Mat&
           const double c0 = cpu_ms();
           if (c == 2 && surf != nullptr) {
             // Our SURF searches the window in place (as TargetRecognizer::extract does).
-            surf->detect_and_compute_in(image, b.windows[i], k, desc);
+            surf->detect_and_compute_in(image, b.windows[i], k, desc,
+                                        RecognizerConfig{}.window_max_keypoints);
           } else if (c == 2) {
             d.f->detectAndCompute(image(b.windows[i]), cv::noArray(), k, desc);
           } else {
@@ -576,6 +577,10 @@ int run(const Options& o) {
     std::printf("%-15s %7d %-11s %10.2f %10.2f %10.2f %10.0f\n", t.detector.c_str(), t.threads,
                 t.case_name.c_str(), t.median_ms, t.p90_ms, t.median_cpu_ms, t.median_keypoints);
   }
+  std::printf(
+      "window: our SURF keeps the %d strongest keypoints in the window, as the tracker does "
+      "(RecognizerConfig::window_max_keypoints); SIFT and ORB describe the cropped window\n",
+      RecognizerConfig{}.window_max_keypoints);
   {
     BarChart chart;
     chart.title = "Detect + describe, 640x480, median ms (lower is better)";

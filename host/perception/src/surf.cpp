@@ -887,20 +887,20 @@ void Surf::detectAndCompute(cv::InputArray image, cv::InputArray mask,
 }
 
 void Surf::detect_and_compute_in(cv::InputArray image, const cv::Rect& roi,
-                                 std::vector<cv::KeyPoint>& keypoints,
-                                 cv::OutputArray descriptors) {
+                                 std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
+                                 int max_keypoints) {
   const cv::Rect clipped = roi & cv::Rect(0, 0, image.cols(), image.rows());
   if (clipped.empty()) {
     keypoints.clear();
     if (descriptors.needed()) descriptors.release();
     return;
   }
-  run(image, clipped, cv::noArray(), keypoints, descriptors, false);
+  run(image, clipped, cv::noArray(), keypoints, descriptors, false, max_keypoints);
 }
 
 void Surf::run(cv::InputArray image, cv::Rect roi, cv::InputArray mask,
                std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
-               bool useProvidedKeypoints) {
+               bool useProvidedKeypoints, int max_keypoints) {
   if (image.empty()) {
     keypoints.clear();  // nothing can be detected or described in an empty image
     if (descriptors.needed()) descriptors.release();
@@ -995,6 +995,8 @@ void Surf::run(cv::InputArray image, cv::Rect roi, cv::InputArray mask,
     }
   }
 
+  // The strongest responses first: orientation and descriptor cost the same for every keypoint.
+  if (max_keypoints > 0) cv::KeyPointsFilter::retainBest(keypoints, max_keypoints);
   const bool want_descriptors = descriptors.needed();
   cv::Mat desc;
   if (want_descriptors) {

@@ -46,6 +46,9 @@ TargetRecognizer::TargetRecognizer(const cv::Mat& template_image, RecognizerConf
     : config_(std::move(config)),
       features_(features ? features : cv::Ptr<cv::Feature2D>(Surf::create())) {
   if (template_image.empty()) throw std::invalid_argument("TargetRecognizer: empty template");
+  if (config_.window_max_keypoints < 0) {
+    throw std::invalid_argument("TargetRecognizer: window_max_keypoints must be >= 0 (0: all)");
+  }
   if (config_.min_inliers < 4) {
     throw std::invalid_argument("TargetRecognizer: min_inliers must be >= 4 for a homography");
   }
@@ -79,7 +82,8 @@ FeatureSet TargetRecognizer::extract(const cv::Mat& image, const cv::Rect& roi_i
     // Our SURF searches the ROI in place: its filters and descriptors see the pixels around the
     // window instead of a cropped border, and only the ROI's responses are computed.
     if (mask.empty()) {
-      surf->detect_and_compute_in(image, roi, out.keypoints, out.descriptors);
+      surf->detect_and_compute_in(image, roi, out.keypoints, out.descriptors,
+                                  config_.window_max_keypoints);
     } else {
       cv::Mat roi_mask = cv::Mat::zeros(mask.size(), CV_8U);
       mask(roi).copyTo(roi_mask(roi));

@@ -62,7 +62,8 @@ class Surf : public cv::Feature2D {
   // coarse keypoints whose window leaves the read region excepted) without a cropped image's
   // border effects. The window of attention uses it.
   void detect_and_compute_in(cv::InputArray image, const cv::Rect& roi,
-                             std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors);
+                             std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
+                             int max_keypoints = 0);
 
   int descriptorSize() const override { return 64; }
   int descriptorType() const override { return CV_32F; }
@@ -78,7 +79,7 @@ class Surf : public cv::Feature2D {
 
   void run(cv::InputArray image, cv::Rect roi, cv::InputArray mask,
            std::vector<cv::KeyPoint>& keypoints, cv::OutputArray descriptors,
-           bool useProvidedKeypoints);
+           bool useProvidedKeypoints, int max_keypoints = 0);
 
   SurfParams params_;
   // Integral image, response layers and work lists reused across calls (see surf.cpp); the mutex
