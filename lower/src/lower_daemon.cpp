@@ -30,7 +30,8 @@ LowerDaemon::LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options
       watchdog_timer_(io),
       feedback_timer_(io),
       odometry_(validator_.kinematics()),
-      last_db_ok_(std::chrono::steady_clock::now()) {}
+      last_db_ok_(std::chrono::steady_clock::now()),
+      robot_payload_(std::to_string(options_.robot_id)) {}
 
 LowerDaemon::~LowerDaemon() {
   stop();
@@ -117,29 +118,36 @@ void LowerDaemon::arm_notify() {
     notify_socket_->cancel();
     notify_socket_->close();
   }
-  // A duplicate descriptor: libpq keeps ownership of its socket.
+  // A duplicate descriptor: libpq keeps ownership of its socket. A fresh registration each time,
+  // because libpq reads the socket itself and an edge-triggered wait could miss data it left.
   notify_socket_.emplace(io_, ::dup(conn_->socket()));
   notify_socket_->async_wait(boost::asio::posix::stream_descriptor::wait_read,
                              [this](const boost::system::error_code& ec) {
                                if (ec || !running_ || !conn_) return;
-                               drain_notifications();
-                               if (notify_socket_) arm_notify();
+                               // The command first, the re-registration after: this is the
+                               // latency path from a commit to the wheels.
+                               if (take_notifications()) poll();
+                               if (running_ && conn_ && notify_socket_) arm_notify();
                              });
 }
 
-void LowerDaemon::drain_notifications() {
+bool LowerDaemon::take_notifications() {
   bool ours = false;
   try {
     while (auto n = conn_->next_notification()) {
       ++counters_.notifications;
-      ours = ours || n->payload == std::to_string(options_.robot_id);
+      ours = ours || n->payload == robot_payload_;
     }
   } catch (const db::DbError& e) {
     drop_connection(e.what());
-    return;
+    return false;
   }
-  if (ours) {
-    // Poll now; the periodic poll stays scheduled as the guaranteed path.
+  return ours;
+}
+
+void LowerDaemon::drain_notifications() {
+  if (take_notifications()) {
+    // Poll again soon; the periodic poll stays scheduled as the guaranteed path.
     boost::asio::post(io_, [this] {
       if (running_) poll();
     });

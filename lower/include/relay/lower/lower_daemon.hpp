@@ -78,6 +78,8 @@ class LowerDaemon {
   void drop_connection(const std::string& why);
   void arm_notify();
   void drain_notifications();
+  // Reads what the server sent; true when a notification was for this robot.
+  bool take_notifications();
   void handle_plan(PollPlan plan, TimePoint received_at, TimePoint db_now);
   void flush_acks();
   void on_watchdog();
@@ -105,6 +107,7 @@ class LowerDaemon {
   std::optional<std::chrono::steady_clock::time_point> lease_deadline_;
   std::int64_t lease_seq_ = 0;
   std::chrono::steady_clock::time_point last_db_ok_;
+  std::string robot_payload_;  // the NOTIFY payload that means this robot
   bool stopped_for_db_ = false;
   bool running_ = false;
   LowerCounters counters_;
