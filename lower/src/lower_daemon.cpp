@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <boost/asio/post.hpp>
+#include <stdexcept>
 
 #include "relay/db/command_sql.hpp"
 #include "relay/shared/time_text.hpp"
@@ -13,6 +14,9 @@ namespace relay::lower {
 namespace {
 
 constexpr std::chrono::milliseconds kWatchdogPeriod{20};
+// SQLSTATEs of a schema that lacks what this build uses.
+constexpr const char* kUndefinedTable = "42P01";
+constexpr const char* kUndefinedColumn = "42703";
 
 TimePoint system_now() {
   return now_us();
@@ -96,6 +100,13 @@ bool LowerDaemon::ensure_connected() {
                  last_seq_);
     return true;
   } catch (const db::DbError& e) {
+    if (e.sqlstate() == kUndefinedTable || e.sqlstate() == kUndefinedColumn) {
+      // Reachable, but older than this relay-lower: retrying cannot help, and moving without
+      // acks or history is not an option. The caller's run_main turns this into exit 1.
+      drop_connection(e.what());
+      throw std::runtime_error("the database's schema is older than relay-lower (" +
+                               db::one_line(e.what()) + "): run relay-db migrate");
+    }
     drop_connection(e.what());
     return false;
   }

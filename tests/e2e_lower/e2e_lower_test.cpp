@@ -336,6 +336,24 @@ TEST_F(LowerEndToEnd, UnpluggedAdapterStopsTheRobotAndAFaultResetReconnectsIt) {
   EXPECT_EQ(rig_.stop_lower(), 0) << rig_.lower()->output();
 }
 
+TEST_F(LowerEndToEnd, ADatabaseOlderThanRelayLowerIsExitOneSayingMigrate) {
+  // As after installing a new relay-lower without migrating: a table it writes is missing.
+  conn_.exec("DROP TABLE robot_events");
+  rig_.start_simulator();
+  ChildProcess lower({RELAY_LOWER_BINARY, "--can", "slcan:" + rig_.slcan_path().string(), "--db",
+                      database_.dsn(), "--robot-id", std::to_string(kRobot), "--log-level", "off"},
+                     rig_.dir() / "relay-lower-old-schema.log");
+  const auto code = lower.wait(milliseconds(20000));
+  std::string out = lower.output();
+  ASSERT_TRUE(code) << "relay-lower kept running:\n" << out;
+  EXPECT_EQ(*code, 1) << out;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  EXPECT_EQ(out.find('\n'), std::string::npos) << "more than one line:\n" << out;
+  EXPECT_EQ(out.rfind("relay-lower: error: ", 0), 0u) << out;
+  EXPECT_NE(out.find("robot_events"), std::string::npos) << out;
+  EXPECT_NE(out.find("run relay-db migrate"), std::string::npos) << out;
+}
+
 TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   rig_.start_simulator();
   rig_.start_lower();
