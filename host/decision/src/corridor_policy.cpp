@@ -33,10 +33,7 @@ Decision CorridorPolicy::decide(const RangeScan& scan) const {
   decision.explanation.obstacle = blocking;
 
   const auto decide_as = [&](relay::MovementMode mode, const char* rule) {
-    decision.mode = mode;
-    decision.speed_mps = mode == relay::MovementMode::kStop ? 0.0 : platform_.speed_mps;
-    decision.explanation.rule = rule;
-    return decision;
+    return decided(decision, mode, rule, platform_);
   };
 
   if (decision.explanation.valid_beams == 0) {

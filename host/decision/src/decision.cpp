@@ -6,6 +6,14 @@
 
 namespace relay::decision {
 
+Decision decided(Decision decision, relay::MovementMode mode, const char* rule,
+                 const PlatformConfig& platform) {
+  decision.mode = mode;
+  decision.speed_mps = mode == relay::MovementMode::kStop ? 0.0 : platform.speed_mps;
+  decision.explanation.rule = rule;
+  return decision;
+}
+
 ObstaclePoint locate(const PlatformConfig& platform, std::size_t index, double range_mm,
                      double beam_angle_rad) {
   ObstaclePoint p;

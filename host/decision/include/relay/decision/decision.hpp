@@ -53,6 +53,11 @@ struct Decision {
   DecisionExplanation explanation;
 };
 
+// `decision` finished with the mode a rule chose: moving at the platform's speed, or standing
+// for kStop. Every policy ends its decide() this way.
+Decision decided(Decision decision, relay::MovementMode mode, const char* rule,
+                 const PlatformConfig& platform);
+
 // Places beam `index` (range, angle in the sensor frame) relative to the platform.
 ObstaclePoint locate(const PlatformConfig& platform, std::size_t index, double range_mm,
                      double beam_angle_rad);
