@@ -10,6 +10,39 @@
 
 namespace relay::lower {
 
+namespace {
+
+// The queues are deques (added at the back, put back at the front after a failure); a batch is a
+// vector, which the store's writers take.
+template <typename Row>
+void append(std::deque<Row>& queue, std::vector<Row>& rows) {
+  for (Row& r : rows) queue.push_back(std::move(r));
+}
+
+template <typename Row>
+void put_back_in_front(std::deque<Row>& queue, std::vector<Row>& rows) {
+  queue.insert(queue.begin(), std::make_move_iterator(rows.begin()),
+               std::make_move_iterator(rows.end()));
+}
+
+template <typename Row>
+std::vector<Row> take_all(std::deque<Row>& queue) {
+  std::vector<Row> rows(std::make_move_iterator(queue.begin()),
+                        std::make_move_iterator(queue.end()));
+  queue.clear();
+  return rows;
+}
+
+// Drops the oldest rows beyond `bound`; returns how many.
+template <typename Row>
+std::int64_t drop_oldest_beyond(std::deque<Row>& queue, std::size_t bound) {
+  std::int64_t dropped = 0;
+  for (; queue.size() > bound; ++dropped) queue.pop_front();
+  return dropped;
+}
+
+}  // namespace
+
 RecordWriter::RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options)
     : dsn_(std::move(dsn)), robot_id_(robot_id), options_(options), thread_([this] { run(); }) {}
 
@@ -31,7 +64,7 @@ void RecordWriter::add_acks(std::vector<AckRow> acks) {
   if (acks.empty()) return;
   {
     std::lock_guard lock(mutex_);
-    for (AckRow& a : acks) acks_.push_back(std::move(a));
+    append(acks_, acks);
   }
   wake_.notify_one();
 }
@@ -40,11 +73,8 @@ void RecordWriter::add_feedback(std::vector<FeedbackRow> rows) {
   if (rows.empty()) return;
   {
     std::lock_guard lock(mutex_);
-    for (FeedbackRow& f : rows) feedback_.push_back(std::move(f));
-    while (feedback_.size() > options_.max_pending_feedback) {
-      feedback_.pop_front();
-      ++stats_.feedback_dropped;
-    }
+    append(feedback_, rows);
+    stats_.feedback_dropped += drop_oldest_beyond(feedback_, options_.max_pending_feedback);
   }
   wake_.notify_one();
 }
@@ -53,11 +83,8 @@ void RecordWriter::add_odometry(std::vector<OdometryRow> rows) {
   if (rows.empty()) return;
   {
     std::lock_guard lock(mutex_);
-    for (OdometryRow& o : rows) odometry_.push_back(std::move(o));
-    while (odometry_.size() > options_.max_pending_feedback) {
-      odometry_.pop_front();
-      ++stats_.feedback_dropped;
-    }
+    append(odometry_, rows);
+    stats_.feedback_dropped += drop_oldest_beyond(odometry_, options_.max_pending_feedback);
   }
   wake_.notify_one();
 }
@@ -66,10 +93,7 @@ void RecordWriter::add_event(EventRow event) {
   {
     std::lock_guard lock(mutex_);
     events_.push_back(std::move(event));
-    while (events_.size() > options_.max_pending_feedback) {
-      events_.pop_front();
-      ++stats_.feedback_dropped;
-    }
+    stats_.feedback_dropped += drop_oldest_beyond(events_, options_.max_pending_feedback);
   }
   wake_.notify_one();
 }
@@ -97,18 +121,10 @@ void RecordWriter::run() {
              !events_.empty();
     });
     if (stop_) return;
-    std::vector<AckRow> acks(std::make_move_iterator(acks_.begin()),
-                             std::make_move_iterator(acks_.end()));
-    std::vector<FeedbackRow> feedback(std::make_move_iterator(feedback_.begin()),
-                                      std::make_move_iterator(feedback_.end()));
-    std::vector<OdometryRow> odometry(std::make_move_iterator(odometry_.begin()),
-                                      std::make_move_iterator(odometry_.end()));
-    std::vector<EventRow> events(std::make_move_iterator(events_.begin()),
-                                 std::make_move_iterator(events_.end()));
-    acks_.clear();
-    feedback_.clear();
-    odometry_.clear();
-    events_.clear();
+    std::vector<AckRow> acks = take_all(acks_);
+    std::vector<FeedbackRow> feedback = take_all(feedback_);
+    std::vector<OdometryRow> odometry = take_all(odometry_);
+    std::vector<EventRow> events = take_all(events_);
     busy_ = true;
     lock.unlock();
 
@@ -189,22 +205,14 @@ void RecordWriter::run() {
     }
     ++stats_.errors;
     // What failed goes back in front of what arrived meanwhile, in its original order.
-    acks_.insert(acks_.begin(), std::make_move_iterator(acks.begin()),
-                 std::make_move_iterator(acks.end()));
-    feedback_.insert(feedback_.begin(), std::make_move_iterator(feedback.begin()),
-                     std::make_move_iterator(feedback.end()));
-    odometry_.insert(odometry_.begin(), std::make_move_iterator(odometry.begin()),
-                     std::make_move_iterator(odometry.end()));
-    events_.insert(events_.begin(), std::make_move_iterator(events.begin()),
-                   std::make_move_iterator(events.end()));
-    while (feedback_.size() > options_.max_pending_feedback) {
-      feedback_.pop_front();
-      ++stats_.feedback_dropped;
-    }
-    while (odometry_.size() > options_.max_pending_feedback) {
-      odometry_.pop_front();
-      ++stats_.feedback_dropped;
-    }
+    put_back_in_front(acks_, acks);
+    put_back_in_front(feedback_, feedback);
+    put_back_in_front(odometry_, odometry);
+    put_back_in_front(events_, events);
+    const std::size_t bound = options_.max_pending_feedback;
+    stats_.feedback_dropped += drop_oldest_beyond(feedback_, bound) +
+                               drop_oldest_beyond(odometry_, bound) +
+                               drop_oldest_beyond(events_, bound);
     spdlog::warn("records: {} ({} ack(s) waiting, retrying in {} ms)", *failure, acks_.size(),
                  retry_delay.count());
     idle_.notify_all();
