@@ -14,6 +14,7 @@
 #include <chrono>
 #include <functional>
 #include <mutex>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -251,6 +252,31 @@ TEST_F(SlcanTransportTest, SendsFramesInQueueOrder) {
   const auto lines = adapter.lines();
   for (std::size_t i = 0; i < sent.size(); ++i) EXPECT_EQ(lines[4 + i], line_of(sent[i]));
   // Every acknowledgement was matched to a line; none was taken for an error.
+  EXPECT_TRUE(errors_.empty());
+}
+
+TEST_F(SlcanTransportTest, ABatchIsWrittenWithinTheCallNotOneLinePerLoopTurn) {
+  ScriptedAdapter adapter;
+  SlcanTransport transport(io_, adapter.device());
+  open(transport);
+  const std::vector<CanFrame> targets = {frame(0x201, 0x0F), frame(0x202, 0x0F), frame(0x203, 0x0F),
+                                         frame(0x204, 0x0F)};
+  transport.send(std::span<const CanFrame>(targets));
+  // No handler has run: a write per frame would have put out only the first line by now.
+  const auto limit = std::chrono::steady_clock::now() + 10s;
+  while (adapter.line_count() < 4 + targets.size() && std::chrono::steady_clock::now() < limit) {
+    std::this_thread::sleep_for(1ms);
+  }
+  const auto lines = adapter.lines();
+  ASSERT_EQ(lines.size(), 4 + targets.size());
+  for (std::size_t i = 0; i < targets.size(); ++i) EXPECT_EQ(lines[4 + i], line_of(targets[i]));
+  // The four acknowledgements are matched to the four lines.
+  io_.restart();
+  io_.run_for(50ms);
+  EXPECT_TRUE(errors_.empty());
+  const std::vector<CanFrame> more = {frame(0x205, 0x0F)};
+  transport.send(std::span<const CanFrame>(more));
+  ASSERT_TRUE(run_until([&] { return adapter.line_count() == 4 + targets.size() + 1; }));
   EXPECT_TRUE(errors_.empty());
 }
 

@@ -537,14 +537,28 @@ TEST(RelayDbBenchLatency, MeasuresEveryCommandInEveryModeAndWritesCsvAndPng) {
        {"latency-notify.png", "latency-poll.png", "latency-bare.png", "latency.png"}) {
     EXPECT_GT(std::filesystem::file_size(out / png), 1000u) << png;
   }
-  // Every robot command was executed once; the bare round's robot has no acks.
+  // The bare rounds took turns on the listeners connected before and after relay-lower.
+  EXPECT_NE(r.output.find("on the listener connected before relay-lower"), std::string::npos)
+      << r.output;
+  // Every robot command was executed once; the bare rounds' robots (one per listener, ten
+  // rounds each) have no acks.
   db::Connection conn = database.connect();
   EXPECT_EQ(conn.exec("SELECT count(*) FROM command_acks WHERE robot_id = 9000 AND status = "
                       "'executed'")
                 .int64(0, 0),
             40);
-  EXPECT_EQ(conn.exec("SELECT count(*) FROM commands WHERE robot_id = 9001").int64(0, 0), 20);
-  EXPECT_EQ(conn.exec("SELECT count(*) FROM command_acks WHERE robot_id = 9001").int64(0, 0), 0);
+  for (const int bare_robot : {9001, 9002}) {
+    EXPECT_EQ(
+        conn.exec("SELECT count(*) FROM commands WHERE robot_id = $1", db::Params().add(bare_robot))
+            .int64(0, 0),
+        10)
+        << bare_robot;
+    EXPECT_EQ(conn.exec("SELECT count(*) FROM command_acks WHERE robot_id = $1",
+                        db::Params().add(bare_robot))
+                  .int64(0, 0),
+              0)
+        << bare_robot;
+  }
   std::filesystem::remove_all(out);
 }
 

@@ -119,6 +119,24 @@ class DriveBusTest : public ::testing::Test {
   std::vector<DriveFault> reported_;
 };
 
+TEST_F(DriveBusTest, TheFourTargetsAndTheFourStopsEachLeaveAsOneBatch) {
+  const auto failures = bring_up();
+  ASSERT_TRUE(failures.empty()) << failures.front().description;
+  loop_.clear_log();
+  ASSERT_TRUE(bus_->set_target_rpm(std::array<double, 4>{100.0, -100.0, 100.0, -100.0}));
+  // One batch of four RPDOs, in node order, nothing sent on its own in between.
+  ASSERT_EQ(loop_.master_batches(), std::vector<std::size_t>{4});
+  ASSERT_EQ(loop_.log().size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_TRUE(loop_.log()[i].from_master);
+    EXPECT_EQ(loop_.log()[i].frame.id, cob::kRpdo1 + simulator_->node_ids()[i]) << i;
+  }
+  loop_.clear_log();
+  bus_->stop();
+  EXPECT_EQ(loop_.master_batches(), std::vector<std::size_t>{4});
+  EXPECT_EQ(loop_.log().size(), 4u);
+}
+
 TEST_F(DriveBusTest, BringUpConfiguresAndEnablesEveryDrive) {
   const auto failures = bring_up();
   ASSERT_TRUE(failures.empty()) << failures.front().description;

@@ -3,6 +3,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,6 +31,12 @@ class LoopbackBus {
     void send(const can::CanFrame& frame) override {
       if (!open_) throw std::logic_error(name_ + ": send on a closed transport");
       bus_.carry(*this, frame);
+    }
+    // A batch is carried frame by frame, as one send() each would be, and its size recorded.
+    void send(std::span<const can::CanFrame> frames) override {
+      if (!open_) throw std::logic_error(name_ + ": send on a closed transport");
+      if (this == &bus_.master_) bus_.master_batches_.push_back(frames.size());
+      for (const can::CanFrame& frame : frames) bus_.carry(*this, frame);
     }
     void close() override { open_ = false; }
     std::string name() const override { return name_; }
@@ -66,7 +73,12 @@ class LoopbackBus {
     can::CanFrame frame;
   };
   const std::vector<Record>& log() const { return log_; }
-  void clear_log() { log_.clear(); }
+  void clear_log() {
+    log_.clear();
+    master_batches_.clear();
+  }
+  // Sizes of the batches the master sent with send(span), in order.
+  const std::vector<std::size_t>& master_batches() const { return master_batches_; }
   // Frames sent by the master with this COB-ID, in order.
   std::vector<can::CanFrame> sent_by_master(std::uint32_t id) const {
     std::vector<can::CanFrame> frames;
@@ -89,6 +101,7 @@ class LoopbackBus {
   End master_;
   End devices_;
   std::vector<Record> log_;
+  std::vector<std::size_t> master_batches_;
   std::shared_ptr<int> alive_ = std::make_shared<int>(0);
 };
 

@@ -106,12 +106,18 @@ std::optional<std::string> ack_status(db::Connection& conn, std::int32_t robot, 
 
 // One mode against a freshly started relay-lower and simulator: commands one at a time, each
 // after the previous one's ack and a random pause, so commits fall at every phase of the poll.
-// With `bare`, a bare NOTIFY round goes before every command, so the floor is measured under
+// With `bare_ms`, a bare NOTIFY round goes before every command, so the floor is measured under
 // the same load: relay-lower and the simulated adapter running, a notification for another
 // robot waking relay-lower too, as it would with several robots on one database.
 ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int32_t robot,
                        const fs::path& lower_bin, const fs::path& sim_bin, const fs::path& work,
-                       std::ostream& samples_csv, NotifyRound* bare, std::vector<double>* bare_ms) {
+                       std::ostream& samples_csv, std::vector<double>* bare_ms) {
+  // The server signals the listeners of a channel in the order their sessions started, and the
+  // first one signalled is woken first: one bare listener connected before relay-lower would win
+  // every round (1.2-1.8x here), one connected after would lose. So the bare rounds take turns
+  // on two listeners, one connected before relay-lower and one after.
+  std::optional<NotifyRound> bare_before;
+  if (bare_ms != nullptr) bare_before.emplace(dsn, robot + 1);
   const std::string mode = notify ? "notify" : "poll";
   const fs::path pty = work / ("slcan-" + mode);
   const fs::path frames_file = work / ("frames-" + mode + ".csv");
@@ -134,6 +140,8 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
                              "): " + db::one_line(lower.output()));
   }
 
+  std::optional<NotifyRound> bare_after;
+  if (bare_ms != nullptr) bare_after.emplace(dsn, robot + 2);
   db::Connection writer(dsn);
   const std::int64_t first_seq = next_free_seq(writer, robot);
   std::mt19937 random(static_cast<unsigned>(first_seq));
@@ -142,8 +150,8 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   std::vector<ProbeRecord> probes;
   for (int i = 0; i < count; ++i) {
     std::this_thread::sleep_for(std::chrono::microseconds(pause_us(random)));
-    if (bare != nullptr) {
-      bare_ms->push_back(bare->measure_one());
+    if (bare_ms != nullptr) {
+      bare_ms->push_back((i % 2 == 0 ? *bare_before : *bare_after).measure_one());
       std::this_thread::sleep_for(kAckLookPeriod);
     }
     ProbeRecord p;
@@ -237,7 +245,7 @@ int bench_latency_command(const std::vector<std::string>& args) {
       "comma-separated: notify, poll, bare (bare libpq NOTIFY round; with notify, measured "
       "between its commands), or all")(
       "robot-id", po::value<int>()->default_value(9000),
-      "robot id of the probe commands; the bare round uses the next id")(
+      "robot id of the probe commands; the bare rounds use the next two ids")(
       "out", po::value<std::string>()->default_value("out/bench-latency"),
       "directory for the CSV, the PNGs and the daemons' logs")(
       "lower-bin", po::value<std::string>(), "relay-lower to run (default: found automatically)")(
@@ -249,8 +257,8 @@ int bench_latency_command(const std::vector<std::string>& args) {
   const int count = vm["count"].as<int>();
   if (count < 1 || count > 100000) throw cli::UsageError("--count must be between 1 and 100000");
   const int robot = vm["robot-id"].as<int>();
-  if (robot < 1 || robot == std::numeric_limits<int>::max()) {
-    throw cli::UsageError("--robot-id must be between 1 and 2147483646");
+  if (robot < 1 || robot > std::numeric_limits<int>::max() - 2) {
+    throw cli::UsageError("--robot-id must be between 1 and 2147483645");
   }
   std::vector<std::string> modes = cli::split_list(vm["modes"].as<std::string>());
   if (modes.size() == 1 && modes[0] == "all") modes = {"notify", "poll", "bare"};
@@ -322,10 +330,9 @@ int bench_latency_command(const std::vector<std::string>& args) {
                    interleave_bare ? ", interleaved with the notify commands" : "");
       runs.push_back(std::move(run));
     } else {
-      std::optional<NotifyRound> round;
-      if (m == "notify" && interleave_bare) round.emplace(dsn, robot + 1);
       runs.push_back(run_robot_mode(dsn, m == "notify", count, robot, lower_bin, sim_bin, work,
-                                    samples_csv, round ? &*round : nullptr, &bare_ms));
+                                    samples_csv,
+                                    m == "notify" && interleave_bare ? &bare_ms : nullptr));
     }
   }
   std::vector<std::string> header = {"mode", "to", "n", "p50_ms", "p90_ms", "p99_ms", "max_ms"};
@@ -368,6 +375,16 @@ int bench_latency_command(const std::vector<std::string>& args) {
       std::cout << ", " << fixed(ratio, 2) << "x the bare round's p50 of "
                 << fixed(bare->stats.median, 3)
                 << " ms (target <= 1.5x: " << (ratio <= 1.5 ? "met" : "missed") << ")";
+      if (interleave_bare && bare->latency_ms.size() >= 2) {
+        // The rounds took turns: even ones on the listener connected before relay-lower.
+        std::vector<double> before, after;
+        for (std::size_t i = 0; i < bare->latency_ms.size(); ++i) {
+          (i % 2 == 0 ? before : after).push_back(bare->latency_ms[i]);
+        }
+        std::cout << " [bare p50 " << fixed(summarize(before).median, 3)
+                  << " ms on the listener connected before relay-lower, "
+                  << fixed(summarize(after).median, 3) << " ms on the one after]";
+      }
     }
     std::cout << "; at the adapter p50 " << fixed(notify->stats.median, 3) << " ms, p99 "
               << fixed(notify->stats.p99, 3) << " ms; the paper's robot waited up to 100 ms\n";

@@ -158,6 +158,12 @@ void SlcanTransport::send(const CanFrame& frame) {
   pump();
 }
 
+void SlcanTransport::send(std::span<const CanFrame> frames) {
+  if (!port_.is_open()) throw std::logic_error(name() + ": send on a closed transport");
+  for (const CanFrame& frame : frames) queue_.push_back(slcan::encode_frame(frame));
+  pump();
+}
+
 void SlcanTransport::close() {
   if (!port_.is_open()) return;
   bool cut_short = writing_;

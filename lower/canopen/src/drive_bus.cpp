@@ -25,13 +25,43 @@ class DriveBus::DriveLink final : public can::CanTransport {
       ++bus_.frames_dropped_;
       return;
     }
+    if (holding_) {
+      held_.push_back(frame);
+      return;
+    }
     bus_.transport_.send(frame);
   }
+  using can::CanTransport::send;
   void close() override {}
   std::string name() const override { return bus_.transport_.name(); }
 
+  // What the drives send inside `body` is collected and handed to the transport as one batch:
+  // the four wheels' new targets leave together.
+  template <typename Body>
+  void batch(Body&& body) {
+    holding_ = true;
+    try {
+      body();
+    } catch (...) {
+      holding_ = false;
+      held_.clear();
+      throw;
+    }
+    holding_ = false;
+    std::vector<can::CanFrame> frames;
+    frames.swap(held_);
+    if (frames.empty()) return;
+    if (bus_.transport_failed_ || bus_.closed_) {
+      bus_.frames_dropped_ += frames.size();
+      return;
+    }
+    bus_.transport_.send(std::span<const can::CanFrame>(frames));
+  }
+
  private:
   DriveBus& bus_;
+  bool holding_ = false;
+  std::vector<can::CanFrame> held_;
 };
 
 DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, DriveBusConfig config)
@@ -266,7 +296,9 @@ bool DriveBus::set_target_rpm(const std::vector<double>& motor_rpm) {
   if (!std::all_of(motor_rpm.begin(), motor_rpm.end(), [](double v) { return std::isfinite(v); })) {
     return false;
   }
-  for (std::size_t i = 0; i < drives_.size(); ++i) drives_[i]->set_target_rpm(motor_rpm[i]);
+  link_->batch([&] {
+    for (std::size_t i = 0; i < drives_.size(); ++i) drives_[i]->set_target_rpm(motor_rpm[i]);
+  });
   return true;
 }
 
@@ -275,11 +307,15 @@ bool DriveBus::set_target_rpm(const std::array<double, 4>& motor_rpm) {
 }
 
 void DriveBus::stop() {
-  for (const auto& drive : drives_) drive->stop();
+  link_->batch([&] {
+    for (const auto& drive : drives_) drive->stop();
+  });
 }
 
 void DriveBus::quick_stop() {
-  for (const auto& drive : drives_) drive->quick_stop();
+  link_->batch([&] {
+    for (const auto& drive : drives_) drive->quick_stop();
+  });
 }
 
 std::vector<DriveStatus> DriveBus::status() const {

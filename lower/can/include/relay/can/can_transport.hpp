@@ -1,6 +1,7 @@
 #pragma once
 
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -28,6 +29,12 @@ class CanTransport {
   virtual void open(FrameHandler on_frame, ErrorHandler on_error) = 0;
   // Queues one frame for transmission; frames go out in the order they were queued.
   virtual void send(const CanFrame& frame) = 0;
+  // Frames that belong to one moment, e.g. the four wheels' targets of one command: a transport
+  // that can put several frames into one write does, so none of them waits for the others'
+  // completion. Same order and error reporting as one send() per frame, which is the default.
+  virtual void send(std::span<const CanFrame> frames) {
+    for (const CanFrame& frame : frames) send(frame);
+  }
   virtual void close() = 0;
   // Human-readable name of the bus, e.g. "socketcan:can0" or "slcan:/dev/ttyACM0@500k".
   virtual std::string name() const = 0;

@@ -54,6 +54,8 @@ class SlcanTransport final : public CanTransport {
   //   malformed line from the adapter (std::errc::bad_message); serial port read/write failure
   //   (the OS error; the transport closes itself).
   void send(const CanFrame& frame) override;
+  // Every line queued first, then one write carries as many as the in-flight window allows.
+  void send(std::span<const CanFrame> frames) override;
   // Sends the frames still queued and awaits their replies (at most reply_timeout in all, so a
   // dead adapter cannot hold it up), sends C (best effort, not awaited) and closes the port.
   void close() override;

@@ -27,6 +27,7 @@ class SocketCanTransport final : public CanTransport {
   // (EAFNOSUPPORT), the interface does not exist, or bind fails.
   void open(FrameHandler on_frame, ErrorHandler on_error) override;
   void send(const CanFrame& frame) override;
+  using CanTransport::send;  // a batch is one write per frame: CAN_RAW takes one frame a write
   // Hands the frames still queued to the kernel (for at most 100 ms, so a bus where nothing
   // leaves cannot hold it up), then closes the socket.
   void close() override;
