@@ -2,6 +2,7 @@
 
 #include "relay/db/command_sql.hpp"
 #include "relay/db/copy_writer.hpp"
+#include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/shared/time_text.hpp"
 
@@ -23,6 +24,14 @@ std::optional<double> optional_double(const db::Result& r, int row, int col) {
 CommandStore::CommandStore(db::Connection& conn, std::int32_t robot_id)
     : conn_(conn), robot_id_(robot_id) {
   prepare();
+}
+
+void CommandStore::ensure_staging() {
+  if (staging_ready_) return;
+  // History batches are retried after a lost connection; staging makes a repeat harmless.
+  conn_.exec(db::StagedCopy::create_staging_sql("motor_feedback", "lower_feedback") + ";" +
+             db::StagedCopy::create_staging_sql("odometry", "lower_odometry"));
+  staging_ready_ = true;
 }
 
 void CommandStore::prepare() {
@@ -90,10 +99,13 @@ void CommandStore::write_acks(const std::vector<AckRow>& acks) {
 
 void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
   if (rows.empty()) return;
-  db::CopyWriter copy(conn_,
-                      "COPY motor_feedback (robot_id, \"time\", wheel, velocity_rpm, target_rpm, "
-                      "statusword, fault_code, fault_text) FROM STDIN",
-                      8);
+  ensure_staging();
+  db::Transaction tx(conn_);
+  db::StagedCopy staged(conn_, "motor_feedback", "lower_feedback",
+                        "robot_id, \"time\", wheel, velocity_rpm, target_rpm, statusword, "
+                        "fault_code, fault_text",
+                        8);
+  db::CopyWriter& copy = staged.rows();
   for (const FeedbackRow& f : rows) {
     copy.field(robot_id_).field(to_timestamptz(f.time)).field(f.wheel).field(f.velocity_rpm);
     if (f.target_rpm)
@@ -114,7 +126,8 @@ void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
       copy.field(f.fault_text);
     copy.end_row();
   }
-  copy.finish();
+  staged.finish();
+  tx.commit();
 }
 
 void CommandStore::write_events(const std::vector<EventRow>& events) {
@@ -130,16 +143,18 @@ void CommandStore::write_events(const std::vector<EventRow>& events) {
 
 void CommandStore::write_odometry(const std::vector<OdometryRow>& rows) {
   if (rows.empty()) return;
-  db::CopyWriter copy(conn_,
-                      "COPY odometry (robot_id, \"time\", x_m, y_m, theta_rad, vx_mps, vy_mps, "
-                      "wz_radps) FROM STDIN",
-                      8);
+  ensure_staging();
+  db::Transaction tx(conn_);
+  db::StagedCopy staged(conn_, "odometry", "lower_odometry",
+                        "robot_id, \"time\", x_m, y_m, theta_rad, vx_mps, vy_mps, wz_radps", 8);
+  db::CopyWriter& copy = staged.rows();
   for (const OdometryRow& o : rows) {
     copy.field(robot_id_).field(to_timestamptz(o.time)).field(o.x_m).field(o.y_m);
     copy.field(o.theta_rad).field(o.twist.vx_mps).field(o.twist.vy_mps).field(o.twist.wz_radps);
     copy.end_row();
   }
-  copy.finish();
+  staged.finish();
+  tx.commit();
 }
 
 }  // namespace relay::lower

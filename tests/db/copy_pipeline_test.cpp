@@ -2,6 +2,7 @@
 
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/pipeline.hpp"
+#include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "test_database.hpp"
 
@@ -13,6 +14,33 @@ constexpr const char* kCopyPoints =
 
 std::int64_t count(db::Connection& conn, const std::string& table) {
   return conn.exec("SELECT count(*) FROM " + table).int64(0, 0);
+}
+
+// A batch sent again after its first commit went through (the reply was lost): the rows already
+// stored are skipped, the new ones written, and nothing fails on the primary key.
+TEST(StagedCopy, ARepeatedBatchStoresOnlyItsNewRows) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  conn.exec(db::StagedCopy::create_staging_sql("laser_points", "staged_points"));
+  const char* columns = "robot_id, scan_seq, step, data, \"timestamp\", \"time\"";
+  auto send = [&](std::initializer_list<int> steps) {
+    db::Transaction tx(conn);
+    db::StagedCopy staged(conn, "laser_points", "staged_points", columns, 6);
+    for (int step : steps) {
+      staged.rows().field(1).field(std::int64_t{5}).field(step).field(100 + step).field(0);
+      staged.rows().field("t").end_row();
+    }
+    const std::int64_t inserted = staged.finish();
+    tx.commit();
+    return inserted;
+  };
+  EXPECT_EQ(send({0, 1, 2}), 3);
+  EXPECT_EQ(send({1, 2, 3}), 1);
+  EXPECT_EQ(
+      conn.exec("SELECT string_agg(data::text, ',' ORDER BY step) FROM laser_points").text(0, 0),
+      "100,101,102,103");
+  // The staging table emptied itself at each commit.
+  EXPECT_EQ(count(conn, "staged_points"), 0);
 }
 
 TEST(CopyWriter, RoundTripsValuesNullsAndAwkwardText) {

@@ -54,6 +54,31 @@ TEST(RecordWriter, StoresAcksOnceEachAndFeedbackInTheBackground) {
   EXPECT_EQ(stats.errors, 0);
 }
 
+// A history batch sent again after a lost reply (its first commit went through) is not refused
+// on the primary key: the rows already stored are skipped and the new ones kept.
+TEST(RecordWriter, AHistoryBatchSentAgainKeepsItsNewRows) {
+  spdlog::set_level(spdlog::level::warn);
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  RecordWriter writer(database.dsn(), 4);
+  const FeedbackRow first = feedback(1, 10.0);
+  const OdometryRow pose{now_us(), 1.0, 0.5, 0.1, {0.2, 0.0, 0.0}};
+  writer.add_feedback({first, feedback(2, 20.0)});
+  writer.add_odometry({pose});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  writer.add_feedback({first, feedback(3, 30.0)});
+  writer.add_odometry({pose, {pose.time + milliseconds(100), 1.1, 0.5, 0.1, {0.2, 0.0, 0.0}}});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(admin
+                .exec("SELECT string_agg(velocity_rpm::text, ',' ORDER BY wheel) FROM "
+                      "motor_feedback WHERE robot_id = 4")
+                .text(0, 0),
+            "10,20,30");
+  EXPECT_EQ(admin.exec("SELECT count(*) FROM odometry WHERE robot_id = 4").int64(0, 0), 2);
+  EXPECT_EQ(writer.stats().feedback_dropped, 0);
+  EXPECT_EQ(writer.stats().errors, 0);
+}
+
 TEST(RecordWriter, KeepsEveryAckThroughAServerOutageAndBoundsTheFeedback) {
   spdlog::set_level(spdlog::level::err);
   testing::PrivateCluster cluster;

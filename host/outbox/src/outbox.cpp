@@ -6,6 +6,7 @@
 #include <charconv>
 
 #include "relay/db/copy_writer.hpp"
+#include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/shared/time_text.hpp"
 
@@ -13,14 +14,13 @@ namespace relay::outbox {
 
 namespace {
 
-// Staging tables live in the writer's session only and empty themselves at commit.
-constexpr const char* kCreateStaging =
-    "CREATE TEMP TABLE IF NOT EXISTS outbox_commands (LIKE commands INCLUDING DEFAULTS) "
-    "ON COMMIT DELETE ROWS;"
-    "CREATE TEMP TABLE IF NOT EXISTS outbox_scans (LIKE laser_scans INCLUDING DEFAULTS) "
-    "ON COMMIT DELETE ROWS;"
-    "CREATE TEMP TABLE IF NOT EXISTS outbox_detections (LIKE detections INCLUDING DEFAULTS) "
-    "ON COMMIT DELETE ROWS";
+// Staging tables (db::StagedCopy) live in the writer's session only and empty themselves at
+// commit.
+std::string create_staging_sql() {
+  return db::StagedCopy::create_staging_sql("commands", "outbox_commands") + ";" +
+         db::StagedCopy::create_staging_sql("laser_scans", "outbox_scans") + ";" +
+         db::StagedCopy::create_staging_sql("detections", "outbox_detections");
+}
 
 template <typename T>
 std::string int_array(const std::vector<T>& values) {
@@ -163,7 +163,7 @@ bool Outbox::ensure_connection() {
   connected_ = false;
   try {
     db::Connection conn(options_.dsn);
-    conn.exec(kCreateStaging);
+    conn.exec(create_staging_sql());
     conn_.emplace(std::move(conn));
     connected_ = true;
     spdlog::info("outbox connected to {}", conn_->redacted_dsn());
@@ -290,11 +290,11 @@ void Outbox::write_commands(db::Connection& conn, const std::vector<CommandRecor
 
 void Outbox::write_scans(db::Connection& conn, const std::vector<ScanRecord>& rows) {
   if (rows.empty()) return;
-  db::CopyWriter copy(conn,
-                      "COPY outbox_scans (robot_id, scan_seq, sensor_time_ms, host_time, "
-                      "start_step, end_step, angle_min_rad, angle_step_rad, ranges_mm, "
-                      "intensities) FROM STDIN",
-                      10);
+  db::StagedCopy staged(conn, "laser_scans", "outbox_scans",
+                        "robot_id, scan_seq, sensor_time_ms, host_time, start_step, end_step, "
+                        "angle_min_rad, angle_step_rad, ranges_mm, intensities",
+                        10);
+  db::CopyWriter& copy = staged.rows();
   for (const ScanRecord& s : rows) {
     copy.field(s.robot_id).field(s.scan_seq).field(s.sensor_time_ms);
     copy.field(to_timestamptz(s.host_time)).field(s.start_step).field(s.end_step);
@@ -306,10 +306,7 @@ void Outbox::write_scans(db::Connection& conn, const std::vector<ScanRecord>& ro
     }
     copy.end_row();
   }
-  copy.finish();
-  const std::int64_t inserted =
-      conn.exec("INSERT INTO laser_scans SELECT * FROM outbox_scans ON CONFLICT DO NOTHING")
-          .affected_rows();
+  const std::int64_t inserted = staged.finish();
   std::int64_t points = 0;
   if (options_.paper_points) {
     // The paper's per-point rows are expanded by the server from the staged arrays: the same
@@ -329,10 +326,11 @@ void Outbox::write_scans(db::Connection& conn, const std::vector<ScanRecord>& ro
 
 void Outbox::write_detections(db::Connection& conn, const std::vector<DetectionRecord>& rows) {
   if (rows.empty()) return;
-  db::CopyWriter copy(conn,
-                      "COPY outbox_detections (robot_id, frame_seq, kind, idx, \"time\", box_x, "
-                      "box_y, box_w, box_h, corners, score, inliers) FROM STDIN",
-                      12);
+  db::StagedCopy staged(conn, "detections", "outbox_detections",
+                        "robot_id, frame_seq, kind, idx, \"time\", box_x, box_y, box_w, box_h, "
+                        "corners, score, inliers",
+                        12);
+  db::CopyWriter& copy = staged.rows();
   for (const DetectionRecord& d : rows) {
     copy.field(d.robot_id).field(d.frame_seq).field(d.kind).field(d.idx);
     copy.field(to_timestamptz(d.time));
@@ -363,10 +361,7 @@ void Outbox::write_detections(db::Connection& conn, const std::vector<DetectionR
     }
     copy.end_row();
   }
-  copy.finish();
-  const std::int64_t inserted =
-      conn.exec("INSERT INTO detections SELECT * FROM outbox_detections ON CONFLICT DO NOTHING")
-          .affected_rows();
+  const std::int64_t inserted = staged.finish();
   std::lock_guard lock(mutex_);
   counters_.detections_written += inserted;
   counters_.duplicates_skipped += static_cast<std::int64_t>(rows.size()) - inserted;

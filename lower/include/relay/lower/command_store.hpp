@@ -62,6 +62,7 @@ class CommandStore {
   FetchedCommands fetch_after(std::int64_t seq, int limit = 64);
   // Idempotent: an ack already stored (a retry after a lost reply) is not written twice.
   void write_acks(const std::vector<AckRow>& acks);
+  // Idempotent too: rows already stored are skipped (db::StagedCopy), the rest are written.
   void write_feedback(const std::vector<FeedbackRow>& rows);
   void write_odometry(const std::vector<OdometryRow>& rows);
   // Idempotent like write_acks().
@@ -69,9 +70,11 @@ class CommandStore {
 
  private:
   void prepare();
+  void ensure_staging();
 
   db::Connection& conn_;
   std::int32_t robot_id_;
+  bool staging_ready_ = false;
 };
 
 }  // namespace relay::lower
