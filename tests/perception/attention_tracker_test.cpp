@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "relay/perception/scene_synthesizer.hpp"
 #include "sample_data.hpp"
 
@@ -70,6 +72,36 @@ TEST_F(AttentionTrackerTest, SearchesTheFullFrameAgainWhenTheTargetIsLost) {
   EXPECT_TRUE(back.recognition.recognized) << back.recognition.reject_reason;
   EXPECT_EQ(back.mode, SearchMode::kFullFrame);
   EXPECT_FALSE(back.fell_back_to_full_frame);
+}
+
+// A target crossing the view at 164 px a frame, more than its width plus the margin: the window moved by
+// the last displacement keeps it; without the prediction every window search loses it.
+TEST_F(AttentionTrackerTest, TheWindowFollowsATargetFasterThanItsMargin) {
+  cv::Mat target;
+  cv::resize(box_, target, cv::Size(), 0.45, 0.45, cv::INTER_AREA);
+  const cv::Mat background = synth_->background();
+  const auto frame_at = [&](int x) {
+    cv::Mat frame = background.clone();
+    cv::Mat gray_target;
+    cv::cvtColor(target, gray_target, cv::COLOR_GRAY2BGR);
+    if (frame.channels() == 1) gray_target = target;
+    gray_target.copyTo(frame(cv::Rect(x, 180, target.cols, target.rows)));
+    return frame;
+  };
+  for (const bool predict : {true, false}) {
+    AttentionConfig config;
+    config.predict_motion = predict;
+    AttentionTracker tracker(*recognizer_, config);
+    for (int i = 0; i < 4; ++i) {
+      const TrackResult r = tracker.update(frame_at(164 * i));
+      ASSERT_TRUE(r.recognition.recognized)
+          << "predict " << predict << ", frame " << i << ": " << r.recognition.reject_reason;
+      // Frame 1 has no displacement to go by yet; from frame 2 on, the prediction holds.
+      const bool expect_window = predict && i >= 2;
+      EXPECT_EQ(!r.fell_back_to_full_frame && r.mode == SearchMode::kWindow, expect_window)
+          << "predict " << predict << ", frame " << i;
+    }
+  }
 }
 
 TEST_F(AttentionTrackerTest, RegionMaskLimitsTheInitialSearch) {

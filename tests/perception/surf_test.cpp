@@ -390,6 +390,99 @@ TEST(Surf, AWindowSearchWithACapKeepsItsStrongestKeypointsUnchanged) {
   }
 }
 
+// det(H) of the box-filter Hessian of side `size` centered on pixel (x, y), straight from the
+// definition (SurfParams::hessian_threshold: each lobe normalized by its own area), in the
+// operation order the detector documents for all of its kernels.
+float reference_det(const cv::Mat& integral, int x, int y, int size) {
+  const int lobe = size / 3;
+  const int b = (size - 1) / 2;
+  const auto box = [&](int dy, int dx, int rows, int cols) {
+    const int y0 = y + dy, x0 = x + dx;
+    return integral.at<int>(y0 + rows, x0 + cols) - integral.at<int>(y0, x0 + cols) -
+           integral.at<int>(y0 + rows, x0) + integral.at<int>(y0, x0);
+  };
+  const float inv_area = 1.f / static_cast<float>(lobe * (2 * lobe - 1));
+  const float inv_area_xy = 1.f / static_cast<float>(lobe * lobe);
+  const int xx =
+      box(-lobe + 1, -b, 2 * lobe - 1, size) - 3 * box(-lobe + 1, -lobe / 2, 2 * lobe - 1, lobe);
+  const int yy =
+      box(-b, -lobe + 1, size, 2 * lobe - 1) - 3 * box(-lobe / 2, -lobe + 1, lobe, 2 * lobe - 1);
+  const int xy = box(-lobe, 1, lobe, lobe) + box(1, -lobe, lobe, lobe) -
+                 box(-lobe, -lobe, lobe, lobe) - box(1, 1, lobe, lobe);
+  const float dxx = static_cast<float>(xx) * inv_area;
+  const float dyy = static_cast<float>(yy) * inv_area;
+  const float dxy = static_cast<float>(xy) * inv_area_xy;
+  return dxx * dyy - 0.9f * 0.9f * dxy * dxy;
+}
+
+// Every keypoint is a strict 3x3x3 maximum above the threshold of responses computed from the
+// definition, at a sample at most one step from it, in whichever octave it reports. The response
+// kernels (AVX2 at every sampling step where the CPU has it, 128-bit or scalar otherwise) and the
+// vectorized extremum test must agree with that to the bit.
+TEST(Surf, KeypointsAreStrictMaximaOfTheDefinitionsResponsesInEveryOctave) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  const cv::Mat image = test::load_gray("graf1.png");
+  cv::Mat integral;
+  cv::integral(image, integral, CV_32S);
+  for (const int step0 : {1, 2}) {
+    SurfParams p;
+    p.initial_sampling_step = step0;
+    auto surf = Surf::create(p);
+    Features full = run(*surf, image);
+    Features window;
+    surf->detect_and_compute_in(image, cv::Rect(217, 141, 301, 237), window.keypoints,
+                                window.descriptors);
+    ASSERT_GT(window.keypoints.size(), 50u);
+    std::vector<int> per_octave(p.octaves, 0);
+    for (const Features* f : {&full, &window}) {
+      for (const cv::KeyPoint& k : f->keypoints) {
+        const int o = k.octave;
+        ASSERT_GE(o, 0);
+        ASSERT_LT(o, p.octaves);
+        const int step = step0 << o;
+        const auto size_of = [&](int l) { return 3 * ((2 << o) * (l + 1) + 1); };
+        // Whether the filter of side `size` centered on sample (r, c) lies inside the image.
+        const auto fits = [&](int r, int c, int size) {
+          const int reach = (size - 1) / 2;
+          return c * step - reach >= 0 && r * step - reach >= 0 && c * step + reach < image.cols &&
+                 r * step + reach < image.rows;
+        };
+        bool found = false;
+        const int rc = static_cast<int>(std::lround(k.pt.y / static_cast<float>(step)));
+        const int cc = static_cast<int>(std::lround(k.pt.x / static_cast<float>(step)));
+        for (int l = 1; l + 1 < p.intervals && !found; ++l) {
+          for (int r = rc - 1; r <= rc + 1 && !found; ++r) {
+            for (int c = cc - 1; c <= cc + 1 && !found; ++c) {
+              // The layer above has the largest filter of the neighbourhood.
+              if (!fits(r - 1, c - 1, size_of(l + 1)) || !fits(r + 1, c + 1, size_of(l + 1))) {
+                continue;
+              }
+              if (reference_det(integral, c * step, r * step, size_of(l)) != k.response) continue;
+              found = true;
+              EXPECT_GT(k.response, p.hessian_threshold);
+              for (int dl = -1; dl <= 1; ++dl) {
+                for (int dr = -1; dr <= 1; ++dr) {
+                  for (int dc = -1; dc <= 1; ++dc) {
+                    if (dl == 0 && dr == 0 && dc == 0) continue;
+                    EXPECT_LT(
+                        reference_det(integral, (c + dc) * step, (r + dr) * step, size_of(l + dl)),
+                        k.response)
+                        << "step " << step0 << " octave " << o << " at " << k.pt;
+                  }
+                }
+              }
+            }
+          }
+        }
+        EXPECT_TRUE(found) << "step " << step0 << ": no sample of octave " << o << " near " << k.pt
+                           << " has response " << k.response;
+        ++per_octave[o];
+      }
+    }
+    for (int o = 0; o < p.octaves; ++o) EXPECT_GT(per_octave[o], 0) << "octave " << o;
+  }
+}
+
 TEST(Surf, ReusedBuffersGiveIdenticalResultsAcrossCalls) {
   RELAY_REQUIRE_SAMPLE("graf1.png");
   RELAY_REQUIRE_SAMPLE("box.png");

@@ -17,25 +17,47 @@ cv::Rect AttentionTracker::search_window(const cv::Rect& window, cv::Size frame_
   return grown & cv::Rect(0, 0, frame_size.width, frame_size.height);
 }
 
+std::optional<cv::Rect> AttentionTracker::next_search_window(cv::Size frame_size) const {
+  if (!window_) return std::nullopt;
+  const cv::Rect moved = config_.predict_motion ? *window_ + motion_px_ : *window_;
+  return search_window(moved, frame_size);
+}
+
+namespace {
+
+cv::Point center_of(const cv::Rect& r) {
+  return {r.x + r.width / 2, r.y + r.height / 2};
+}
+
+}  // namespace
+
 TrackResult AttentionTracker::update(const cv::Mat& frame, const cv::Mat& region_mask) {
   TrackResult result;
   if (frame.empty()) {
     result.recognition.reject_reason = "empty frame";
-    window_.reset();
+    reset();
     return result;
   }
   const cv::Rect full(0, 0, frame.cols, frame.rows);
+  // With the window search on, window_ is the last frame's: a window search that fails clears
+  // it, so a motion is only ever measured between consecutive frames.
+  const bool had_window = window_.has_value();
+  const cv::Point last_center = had_window ? center_of(*window_) : cv::Point();
+  const auto found = [&](const cv::Rect& window) {
+    motion_px_ = had_window ? center_of(window) - last_center : cv::Point();
+    window_ = window;
+  };
   if (window_ && config_.enabled) {
     result.mode = SearchMode::kWindow;
-    result.search_region = search_window(*window_, frame.size());
+    result.search_region = *next_search_window(frame.size());
     result.recognition =
         recognizer_.recognize(recognizer_.extract(frame, result.search_region), frame.size());
     if (result.recognition.recognized) {
-      window_ = result.recognition.window;
+      found(result.recognition.window);
       result.window = window_;
       return result;
     }
-    window_.reset();
+    reset();
     if (!config_.full_search_on_loss) return result;
     result.fell_back_to_full_frame = true;
   }
@@ -49,7 +71,11 @@ TrackResult AttentionTracker::update(const cv::Mat& frame, const cv::Mat& region
     result.search_region = full;
     result.recognition = recognizer_.recognize(recognizer_.extract(frame), frame.size());
   }
-  if (result.recognition.recognized) window_ = result.recognition.window;
+  if (result.recognition.recognized) {
+    // Found again right after the window lost it: the displacement from the last frame is what
+    // the window missed, and what the next window has to follow.
+    found(result.recognition.window);
+  }
   result.window = window_;
   return result;
 }

@@ -137,7 +137,9 @@ struct BenchFrames {
   std::vector<SyntheticFrame> frames;  // the timed frames, after GMM warm-up
   std::vector<cv::Mat> gray;
   std::vector<cv::Mat> foreground;  // GMM mask per timed frame
-  std::vector<cv::Rect> windows;    // window of attention (true corners + tracker margin)
+  // Window of attention: where the tracker searches a frame after finding the target at its
+  // true corners in the two frames before (moved by their displacement, grown by the margin).
+  std::vector<cv::Rect> windows;
   std::vector<SyntheticFrame> all;  // warm-up + timed, for the pipeline
 };
 
@@ -149,15 +151,25 @@ BenchFrames make_frames(const cv::Mat& tmpl, int count) {
   MotionDetector motion;
   const TargetRecognizer recognizer(tmpl);
   const AttentionTracker tracker(recognizer);
+  const AttentionConfig attention;
+  std::vector<cv::Rect> true_boxes;
   for (int i = 0; i < kWarmupFrames + count; ++i) {
     SyntheticFrame f = synth.render(i);
     const MotionResult m = motion.apply(f.image);
     b.all.push_back(f);
+    const std::vector<cv::Point2f> quad(f.corners.begin(), f.corners.end());
+    true_boxes.push_back(cv::boundingRect(quad) & cv::Rect(0, 0, f.image.cols, f.image.rows));
     if (i < kWarmupFrames) continue;
     cv::Mat gray;
     cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
-    const std::vector<cv::Point2f> quad(f.corners.begin(), f.corners.end());
-    b.windows.push_back(tracker.search_window(cv::boundingRect(quad), f.image.size()));
+    const cv::Rect& last = true_boxes[i - 1];
+    const cv::Rect& before = true_boxes[i - 2];
+    const cv::Point motion_px =
+        attention.predict_motion
+            ? cv::Point(last.x + last.width / 2 - before.x - before.width / 2,
+                        last.y + last.height / 2 - before.y - before.height / 2)
+            : cv::Point();
+    b.windows.push_back(tracker.search_window(last + motion_px, f.image.size()));
     b.gray.push_back(gray);
     b.foreground.push_back(m.foreground_mask);
     b.frames.push_back(std::move(f));
@@ -579,8 +591,14 @@ int run(const Options& o) {
   }
   std::printf(
       "window: our SURF keeps the %d strongest keypoints in the window, as the tracker does "
-      "(RecognizerConfig::window_max_keypoints); SIFT and ORB describe the cropped window\n",
-      RecognizerConfig{}.window_max_keypoints);
+      "(RecognizerConfig::window_max_keypoints); SIFT and ORB describe the cropped window; the "
+      "window is where the tracker searches: the previous frame's box%s, grown by %.0f%% of its "
+      "size plus %d px\n"
+      "SURF response kernels: %s\n",
+      RecognizerConfig{}.window_max_keypoints,
+      AttentionConfig{}.predict_motion ? " moved by its last displacement" : "",
+      100.0 * AttentionConfig{}.margin_fraction, AttentionConfig{}.margin_px,
+      Surf::response_kernels());
   {
     BarChart chart;
     chart.title = "Detect + describe, 640x480, median ms (lower is better)";

@@ -169,24 +169,66 @@ int eval_row_simd128(const HessianFilter& f, const int* row, int c, int c1, floa
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #define RELAY_SURF_AVX2 1
-// The build targets baseline x86-64, so the 8-wide kernel of the finest (and by far the largest)
-// layers is compiled for AVX2 separately and chosen at run time.
-// A macro rather than a helper: __m256i arguments and returns across functions compiled for
-// different targets change the ABI.
-#define RELAY_SURF_LOAD8(q) _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q))
-#define RELAY_SURF_BOX8(p, b)                                                         \
-  _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_LOAD8((p) + (b).br),  \
-                                                     RELAY_SURF_LOAD8((p) + (b).tr)), \
-                                    RELAY_SURF_LOAD8((p) + (b).bl)),                  \
-                   RELAY_SURF_LOAD8((p) + (b).tl))
+// The build targets baseline x86-64, so the 8-wide kernels are compiled for AVX2 separately and
+// chosen at run time. The coarse octaves need them as much as the finest: with 128-bit
+// deinterleaving loads a step-2 sample cost about five times a step-1 one, so octave 1's two
+// computed layers took 60 % of the time of octave 0's four on the bench's window.
+// __m256i crosses no function boundary between code compiled for different targets (that would
+// change the ABI): the helpers below are always inlined into the AVX2 kernel.
 
+// Eight centers kStep apart from p, in the lane order of unpermute_avx2<kStep>: gathering each
+// 4-lane half through shuffles leaves the samples permuted, and the same permutation for every
+// box, so it is undone once per result instead of once per corner.
+__attribute__((target("avx2"), always_inline)) inline __m256i load(const int* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+template <int kStep>
+__attribute__((target("avx2"), always_inline)) inline __m256i load8_every(const int* p) {
+  if constexpr (kStep == 1) {
+    return load(p);
+  } else if constexpr (kStep == 2) {
+    // Per 128-bit half: p0 p2 p8 p10 | p4 p6 p12 p14, i.e. samples 0 1 4 5 | 2 3 6 7.
+    return _mm256_castps_si256(_mm256_shuffle_ps(
+        _mm256_castsi256_ps(load(p)), _mm256_castsi256_ps(load(p + 8)), _MM_SHUFFLE(2, 0, 2, 0)));
+  } else if constexpr (kStep == 4) {
+    // p0 p8 p16 p24 | p4 p12 p20 p28, i.e. samples 0 2 4 6 | 1 3 5 7.
+    const __m256i ab = _mm256_unpacklo_epi32(load(p), load(p + 8));
+    const __m256i cd = _mm256_unpacklo_epi32(load(p + 16), load(p + 24));
+    return _mm256_unpacklo_epi64(ab, cd);
+  } else {
+    static_assert(kStep == 8);
+    return _mm256_i32gather_epi32(p, _mm256_setr_epi32(0, 8, 16, 24, 32, 40, 48, 56), 4);
+  }
+}
+
+template <int kStep>
+__attribute__((target("avx2"), always_inline)) inline __m256 unpermute_avx2(__m256 v) {
+  if constexpr (kStep == 2) {
+    return _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(v), _MM_SHUFFLE(3, 1, 2, 0)));
+  } else if constexpr (kStep == 4) {
+    return _mm256_permutevar8x32_ps(v, _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+  } else {
+    return v;
+  }
+}
+
+#define RELAY_SURF_BOX8(p, b)                                                           \
+  _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(load8_every<kStep>((p) + (b).br),  \
+                                                     load8_every<kStep>((p) + (b).tr)), \
+                                    load8_every<kStep>((p) + (b).bl)),                  \
+                   load8_every<kStep>((p) + (b).tl))
+
+// The loads reach at most 3 elements past the last center's corner (kStep 4), within the
+// integral image's spare columns.
+template <int kStep>
 __attribute__((target("avx2"))) int eval_row_avx2(const HessianFilter& f, const int* row, int c,
                                                   int c1, float* det) {
   const __m256 v_inv = _mm256_set1_ps(f.inv_area);
   const __m256 v_inv_xy = _mm256_set1_ps(f.inv_area_xy);
   const __m256 v_w2 = _mm256_set1_ps(kHessianDxyWeight * kHessianDxyWeight);
   for (; c + 8 <= c1 + 1; c += 8) {
-    const int* p = row + c;
+    const int* p = row + c * kStep;
     const __m256i mid_x = RELAY_SURF_BOX8(p, f.xx_mid);
     const __m256i mid_y = RELAY_SURF_BOX8(p, f.yy_mid);
     const __m256i three_x = _mm256_add_epi32(_mm256_add_epi32(mid_x, mid_x), mid_x);
@@ -200,13 +242,13 @@ __attribute__((target("avx2"))) int eval_row_avx2(const HessianFilter& f, const 
                          RELAY_SURF_BOX8(p, f.xy_c)),
         RELAY_SURF_BOX8(p, f.xy_d));
     const __m256 dxy = _mm256_mul_ps(_mm256_cvtepi32_ps(xy), v_inv_xy);
-    _mm256_storeu_ps(det + c, _mm256_sub_ps(_mm256_mul_ps(dxx, dyy),
-                                            _mm256_mul_ps(_mm256_mul_ps(v_w2, dxy), dxy)));
+    _mm256_storeu_ps(det + c,
+                     unpermute_avx2<kStep>(_mm256_sub_ps(
+                         _mm256_mul_ps(dxx, dyy), _mm256_mul_ps(_mm256_mul_ps(v_w2, dxy), dxy))));
   }
   return c;
 }
 #undef RELAY_SURF_BOX8
-#undef RELAY_SURF_LOAD8
 
 bool have_avx2() {
   static const bool yes = __builtin_cpu_supports("avx2");
@@ -217,7 +259,17 @@ bool have_avx2() {
 void HessianFilter::eval_row(const int* row, int c0, int c1, int step, float* det) const {
   int c = c0;
 #ifdef RELAY_SURF_AVX2
-  if (step == 1 && have_avx2()) c = eval_row_avx2(*this, row, c, c1, det);
+  if (have_avx2()) {
+    if (step == 1) {
+      c = eval_row_avx2<1>(*this, row, c, c1, det);
+    } else if (step == 2) {
+      c = eval_row_avx2<2>(*this, row, c, c1, det);
+    } else if (step == 4) {
+      c = eval_row_avx2<4>(*this, row, c, c1, det);
+    } else if (step == 8) {
+      c = eval_row_avx2<8>(*this, row, c, c1, det);
+    }
+  }
 #endif
 #if CV_SIMD128
   if (step == 1) {
@@ -337,21 +389,30 @@ inline void haar(const IntegralImage& ii, int x, int y, int h, float* dx, float*
   }
 }
 
-// atan2 in degrees [0, 360), max error about 0.02 degrees; it only picks a 5 degree bin, and is
-// inline because it runs for every orientation sample.
-inline float fast_atan2_deg(float y, float x) {
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float mx = std::max(ax, ay);
-  if (mx == 0.f) return 0.f;
-  const float t = std::min(ax, ay) / mx;
-  const float t2 = t * t;
-  float a = ((-0.0464964749f * t2 + 0.15931422f) * t2 - 0.327622764f) * t2 * t + t;  // radians
-  a *= 57.2957795f;
-  if (ay > ax) a = 90.f - a;
-  if (x < 0.f) a = 180.f - a;
-  if (y < 0.f) a = 360.f - a;
-  return a >= 360.f ? 0.f : a;
+// atan2 in degrees [0, 360) of four samples, max error about 0.02 degrees; it only picks a 5 degree
+// bin. Branch-free: as scalar code its quadrant tests mispredicted on most orientation samples.
+// Zero vectors give 0.
+inline cv::v_float32x4 fast_atan2_deg(const cv::v_float32x4& y, const cv::v_float32x4& x) {
+  const cv::v_float32x4 zero = cv::v_setzero_f32();
+  const cv::v_float32x4 ax = cv::v_abs(x), ay = cv::v_abs(y);
+  const cv::v_float32x4 mx = cv::v_max(ax, ay);
+  const cv::v_float32x4 t = cv::v_min(ax, ay) / mx;
+  const cv::v_float32x4 t2 = t * t;
+  // Separate multiplies and adds (no FMA), as the scalar version computed them.
+  cv::v_float32x4 a =
+      ((cv::v_setall_f32(-0.0464964749f) * t2 + cv::v_setall_f32(0.15931422f)) * t2 -
+       cv::v_setall_f32(0.327622764f)) *
+          t2 * t +
+      t;  // radians
+  a = a * cv::v_setall_f32(57.2957795f);
+  a = cv::v_select(ay > ax, cv::v_setall_f32(90.f) - a, a);
+  a = cv::v_select(x < zero, cv::v_setall_f32(180.f) - a, a);
+  a = cv::v_select(y < zero, cv::v_setall_f32(360.f) - a, a);
+  return cv::v_select((mx == zero) | (a >= cv::v_setall_f32(360.f)), zero, a);
 }
+
+// The orientation grid has 109 samples; the vector pass reads them in fours.
+constexpr int kMaxOrientationSamples = 112;
 
 struct OrientationSample {
   int i, j;
@@ -371,6 +432,7 @@ const std::vector<OrientationSample>& orientation_samples() {
         }
       }
     }
+    CV_Assert(static_cast<int>(out.size()) <= kMaxOrientationSamples);
     return out;
   }();
   return samples;
@@ -383,19 +445,36 @@ float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, floa
   const int ix = static_cast<int>(std::floor(kx)), iy = static_cast<int>(std::floor(ky));
   const float fx = kx - static_cast<float>(ix), fy = ky - static_cast<float>(iy);
   const int h = std::max(1, cvRound(2.f * s));  // wavelet side 4s
-  std::array<float, kOrientationBins> bin_x{};
-  std::array<float, kOrientationBins> bin_y{};
-  for (const OrientationSample& smp : orientation_samples()) {
+  // The weighted responses of every sample first, then their bins four at a time, then the sums
+  // in sample order (so the floats are those of a plain loop).
+  const std::vector<OrientationSample>& samples = orientation_samples();
+  const int n = static_cast<int>(samples.size());
+  alignas(16) std::array<float, kMaxOrientationSamples> wx{};
+  alignas(16) std::array<float, kMaxOrientationSamples> wy{};
+  alignas(16) std::array<int, kMaxOrientationSamples> bins{};
+  std::array<bool, kMaxOrientationSamples> skip{};
+  for (int k = 0; k < n; ++k) {
+    const OrientationSample& smp = samples[k];
     const int x = ix + cvRound(fx + static_cast<float>(smp.i) * s);
     const int y = iy + cvRound(fy + static_cast<float>(smp.j) * s);
     float dx = 0.f, dy = 0.f;
     haar<kChecked>(ii, x, y, h, &dx, &dy);
-    if (dx == 0.f && dy == 0.f) continue;
-    dx *= smp.weight;
-    dy *= smp.weight;
-    const int bin = std::min(kOrientationBins - 1, static_cast<int>(fast_atan2_deg(dy, dx) / 5.f));
-    bin_x[bin] += dx;
-    bin_y[bin] += dy;
+    skip[k] = dx == 0.f && dy == 0.f;
+    wx[k] = dx * smp.weight;
+    wy[k] = dy * smp.weight;
+  }
+  const cv::v_float32x4 bin_width = cv::v_setall_f32(5.f);
+  const cv::v_int32x4 last_bin = cv::v_setall_s32(kOrientationBins - 1);
+  for (int k = 0; k < n; k += 4) {
+    const cv::v_float32x4 angle = fast_atan2_deg(cv::v_load(&wy[k]), cv::v_load(&wx[k]));
+    cv::v_store(&bins[k], cv::v_min(cv::v_trunc(angle / bin_width), last_bin));
+  }
+  std::array<float, kOrientationBins> bin_x{};
+  std::array<float, kOrientationBins> bin_y{};
+  for (int k = 0; k < n; ++k) {
+    if (skip[k]) continue;
+    bin_x[bins[k]] += wx[k];
+    bin_y[bins[k]] += wy[k];
   }
   float best = -1.f, best_x = 0.f, best_y = 0.f;
   float sx = 0.f, sy = 0.f;
@@ -558,6 +637,30 @@ bool laplacian_positive(const IntegralImage& ii, const cv::KeyPoint& kp) {
   float det = 0.f, trace = 0.f;
   filter.eval(ii.data + y * ii.stride + x, &det, &trace);
   return trace > 0.f;
+}
+
+// What cv::solve(A, b, x, DECOMP_LU) computes for a 3x3 double system (Cramer's rule, in its
+// operation order, so keypoints are unchanged) without its Mat wrappers, which made a call cost
+// several times the arithmetic; it runs for every extremum (about 900 per window search).
+bool solve_3x3(const cv::Matx33d& a, const cv::Vec3d& b, cv::Vec3d* x) {
+  const double det = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
+                     a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
+                     a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+  if (det == 0.) return false;
+  const double d = 1. / det;
+  (*x)[0] = ((a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) * b[0] +
+             (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) * b[1] +
+             (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) * b[2]) *
+            d;
+  (*x)[1] = ((a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2)) * b[0] +
+             (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) * b[1] +
+             (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) * b[2]) *
+            d;
+  (*x)[2] = ((a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0)) * b[0] +
+             (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) * b[1] +
+             (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) * b[2]) *
+            d;
+  return true;
 }
 
 struct Band {
@@ -734,16 +837,38 @@ class FastHessian {
       const float* row = mid.det.data() + static_cast<size_t>(r) * cols;
       int c = c0;
 #if CV_SIMD128
-      // Nearly every sample is below the threshold: test four at a time and skip them together.
+      // On a textured target a good share of the samples clears the threshold, but only about
+      // one in thirteen of those is also above its eight neighbours in the same layer: the tests
+      // run four samples at a time, the other two layers only for the few that pass. (Testing the
+      // threshold alone left the neighbour loop a third of the window search.)
       const cv::v_float32x4 v_threshold = cv::v_setall_f32(threshold);
       for (; c + 4 <= c1 + 1; c += 4) {
-        if (!cv::v_check_any(cv::v_load(row + c) > v_threshold)) continue;
-        for (int k = c; k < c + 4; ++k) check(row[k], li, r, k, below, mid, above, cols, out);
+        const cv::v_float32x4 v = cv::v_load(row + c);
+        const std::size_t at = static_cast<std::size_t>(r) * cols + c;
+        cv::v_float32x4 keep =
+            (v > v_threshold) & (v > cv::v_load(row + c - 1)) & (v > cv::v_load(row + c + 1)) &
+            above_3x3(v, mid.det.data() + at - cols) & above_3x3(v, mid.det.data() + at + cols);
+        if (!cv::v_check_any(keep)) continue;
+        for (const ResponseLayer* layer : {&below, &above}) {
+          const float* p = layer->det.data() + at;
+          keep = keep & above_3x3(v, p - cols) & above_3x3(v, p) & above_3x3(v, p + cols);
+        }
+        const int lanes = cv::v_signmask(keep);
+        for (int k = 0; k < 4; ++k) {
+          if ((lanes >> k) & 1) interpolate(li, r, c + k, out);
+        }
       }
 #endif
       for (; c <= c1; ++c) check(row[c], li, r, c, below, mid, above, cols, out);
     }
   }
+
+#if CV_SIMD128
+  // Lanes where v is above the three samples of a row centered on each lane's column.
+  static cv::v_float32x4 above_3x3(const cv::v_float32x4& v, const float* p) {
+    return (v > cv::v_load(p - 1)) & (v > cv::v_load(p)) & (v > cv::v_load(p + 1));
+  }
+#endif
 
   void check(float v, int li, int r, int c, const ResponseLayer& below, const ResponseLayer& mid,
              const ResponseLayer& above, int cols, std::vector<cv::KeyPoint>& out) const {
@@ -783,7 +908,7 @@ class FastHessian {
     const double dys = (a.at(r + 1, c) - a.at(r - 1, c) - b.at(r + 1, c) + b.at(r - 1, c)) / 4.0;
     const cv::Matx33d hessian(dxx, dxy, dxs, dxy, dyy, dys, dxs, dys, dss);
     cv::Vec3d offset;
-    if (!cv::solve(hessian, -grad, offset, cv::DECOMP_LU)) return;
+    if (!solve_3x3(hessian, -grad, &offset)) return;
     if (std::abs(offset[0]) > 1.0 || std::abs(offset[1]) > 1.0 || std::abs(offset[2]) > 1.0) {
       return;
     }
@@ -873,6 +998,17 @@ cv::Ptr<Surf> Surf::create(double hessian_threshold, int octaves, int intervals,
   p.upright = upright;
   p.initial_sampling_step = initial_sampling_step;
   return create(p);
+}
+
+const char* Surf::response_kernels() {
+#ifdef RELAY_SURF_AVX2
+  if (have_avx2()) return "AVX2, 8 samples per step in every octave";
+#endif
+#if CV_SIMD128
+  return "128-bit, 4 samples per step";
+#else
+  return "scalar";
+#endif
 }
 
 void Surf::set_params(const SurfParams& params) {

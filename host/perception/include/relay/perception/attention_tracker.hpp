@@ -14,9 +14,13 @@ struct AttentionConfig {
   // false: every frame is searched in full (the window is still reported, e.g. for the
   // background image); for comparisons.
   bool enabled = true;
-  // The window is grown by margin_fraction of its size plus margin_px on every side, so the
-  // target can move between frames and border features keep their support.
-  double margin_fraction = 0.15;
+  // The window is moved by the target's last displacement between frames (constant velocity),
+  // so the margin only has to cover the change of motion, not the motion itself.
+  bool predict_motion = true;
+  // The window is grown by margin_fraction of its size plus margin_px on every side, so a target
+  // that turns, speeds up or grows between frames is still inside. (Features at the border keep
+  // their support regardless: the window search reads the pixels around it.)
+  double margin_fraction = 0.08;
   int margin_px = 16;
   // Search the full frame right away in the same frame when the window search fails (the
   // paper's "initial process is repeated"); otherwise only from the next frame.
@@ -42,15 +46,25 @@ class AttentionTracker {
   TrackResult update(const cv::Mat& frame, const cv::Mat& region_mask = {});
 
   const std::optional<cv::Rect>& window() const { return window_; }
-  void reset() { window_.reset(); }
+  void reset() {
+    window_.reset();
+    motion_px_ = {};
+  }
 
   // The window grown by the configured margin, clipped to the frame.
   cv::Rect search_window(const cv::Rect& window, cv::Size frame_size) const;
+  // Where the next frame's search goes: the window moved by the last displacement (when
+  // predict_motion is on) and grown by the margin, clipped to the frame; nullopt without a
+  // window.
+  std::optional<cv::Rect> next_search_window(cv::Size frame_size) const;
 
  private:
   const TargetRecognizer& recognizer_;
   AttentionConfig config_;
   std::optional<cv::Rect> window_;
+  // Displacement of the window's center between the last two frames, when the target was found
+  // in both (by any search); zero otherwise.
+  cv::Point motion_px_;
 };
 
 // Background image of the grasping paper: the frame with the window of attention masked out

@@ -71,6 +71,9 @@ class Surf : public cv::Feature2D {
   cv::String getDefaultName() const override { return "relay.perception.Surf"; }
   bool empty() const override { return false; }
 
+  // Which box-filter kernels compute the responses on this machine (chosen at run time).
+  static const char* response_kernels();
+
   const SurfParams& params() const { return params_; }
   void set_params(const SurfParams& params);
 

@@ -28,10 +28,11 @@ struct RecognizerConfig {
   // Inside a window of attention the target is already located: its strongest keypoints (by
   // det(H)) are enough to follow it, and orientation and descriptor cost the same for each, so
   // the window search keeps at most this many (0: all). A large target in a window otherwise
-  // costs nearly what the full frame does. On the bench's synthesized scene (the window holds
-  // 94% of the frame's keypoints) 150 takes the window search from about 9 ms to about 3.5 ms
-  // and the worst corner error from 4.6 to 5.9 px; 100 saves nothing more (the responses over
-  // the window remain) and doubles the error. Full-frame searches keep every keypoint.
+  // costs nearly what the full frame does. On the bench's synthesized scene 150 takes the window
+  // search from about 9 ms to about 3.5 ms (2.3 ms with the AVX2 kernels in every octave and the
+  // tracker's motion-predicted window) and the worst corner error from 4.6 to 5.9 px; 120 and
+  // 100 save a tenth of a millisecond each and double the error (11.7 and 13.8 px). Full-frame
+  // searches keep every keypoint.
   int window_max_keypoints = 150;
   // Bounds on the linear scale of the template in the scene (sqrt of the area ratio and of the
   // determinant of the affine part).
