@@ -1,3 +1,8 @@
+# An in-memory CAN bus with two CanTransport ends, for the drive-layer and robot-simulator tests.
+add_library(relay_test_loopback INTERFACE)
+target_include_directories(relay_test_loopback INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(relay_test_loopback INTERFACE relay::can Boost::headers)
+
 add_subdirectory(db)
 add_subdirectory(can)
 add_subdirectory(vm)

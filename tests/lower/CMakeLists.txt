@@ -8,7 +8,8 @@ target_link_libraries(lower_canopen_frames_test PRIVATE relay::canopen GTest::gt
 gtest_discover_tests(lower_canopen_frames_test TEST_PREFIX "lower_canopen_frames.")
 
 add_executable(lower_drive_bus_test drive_bus_test.cpp)
-target_link_libraries(lower_drive_bus_test PRIVATE relay::canopen relay::sim_drive GTest::gtest_main)
+target_link_libraries(lower_drive_bus_test PRIVATE relay::canopen relay::sim_drive relay_test_loopback
+                      GTest::gtest_main)
 gtest_discover_tests(lower_drive_bus_test TEST_PREFIX "lower_drive_bus.")
 
 add_executable(lower_sim_drive_test sim_drive_test.cpp)

@@ -10,7 +10,7 @@ gtest_discover_tests(sim_robot_closed_loop_test TEST_PREFIX "sim_robot_closed_lo
 
 add_executable(sim_robot_simulator_test sim_robot_simulator_test.cpp)
 target_include_directories(sim_robot_simulator_test PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(sim_robot_simulator_test PRIVATE relay::sim_robot relay::canopen
+target_link_libraries(sim_robot_simulator_test PRIVATE relay::sim_robot relay::canopen relay_test_loopback
   opencv_core opencv_imgproc opencv_imgcodecs spdlog::spdlog nlohmann_json::nlohmann_json
   GTest::gtest_main)
 target_compile_definitions(sim_robot_simulator_test PRIVATE

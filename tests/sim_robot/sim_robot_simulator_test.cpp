@@ -19,7 +19,7 @@
 #include <sstream>
 #include <string>
 
-#include "loopback_can.hpp"
+#include "loopback_transport.hpp"
 #include "png_check.hpp"
 #include "relay/canopen/drive_bus.hpp"
 #include "relay/sim_robot/path_plot.hpp"
@@ -100,7 +100,7 @@ class RobotSimulatorTest : public ::testing::TestWithParam<std::vector<std::uint
   }
 
   boost::asio::io_context io_;
-  testing::LoopbackCan bus_{io_};
+  relay::test::LoopbackBus bus_{io_};
   relay::mecanum::MecanumKinematics kinematics_;
   std::optional<RobotSimulator> robot_;
   std::optional<relay::canopen::DriveBus> master_;
