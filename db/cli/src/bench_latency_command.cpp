@@ -113,9 +113,10 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
                        const fs::path& lower_bin, const fs::path& sim_bin, const fs::path& work,
                        std::ostream& samples_csv, std::vector<double>* bare_ms) {
   // The server signals the listeners of a channel in the order their sessions started, and the
-  // first one signalled is woken first: one bare listener connected before relay-lower would win
-  // every round (1.2-1.8x here), one connected after would lose. So the bare rounds take turns
-  // on two listeners, one connected before relay-lower and one after.
+  // first one signalled is woken first: against one bare listener connected before it,
+  // relay-lower's p50 came out 1.2-1.9x the bare one here, against one connected after it 1.1x.
+  // So the bare rounds take turns on two listeners, one connected before relay-lower and one
+  // after.
   std::optional<NotifyRound> bare_before;
   if (bare_ms != nullptr) bare_before.emplace(dsn, robot + 1);
   const std::string mode = notify ? "notify" : "poll";
