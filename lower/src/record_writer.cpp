@@ -144,43 +144,30 @@ void RecordWriter::run() {
       acks_stored = static_cast<std::int64_t>(acks.size());
       acks.clear();
       // History batches: one the server refuses (a constraint, privileges) would block every
-      // later row if retried, and history is not safety, so that batch goes. Returns whether
-      // the batch was stored.
-      auto store_history = [](const auto& rows, const auto& write, const char* what) {
+      // later row if retried, and history is not safety, so that batch goes. A stored batch
+      // counts into `stored`, a refused one into feedback_refused; either way it is done with.
+      auto store_history = [&](auto& rows, const auto& write, const char* what,
+                               std::int64_t* stored) {
+        const auto count = static_cast<std::int64_t>(rows.size());
         try {
           write(rows);
-          return true;
+          *stored = count;
         } catch (const db::ConnectionError&) {
           throw;
         } catch (const db::DbError& e) {
           spdlog::error("records: {} refused, {} row(s) dropped: {}", what, rows.size(), e.what());
-          return false;
+          feedback_refused += count;
         }
+        rows.clear();
       };
-      const auto event_rows = static_cast<std::int64_t>(events.size());
-      if (store_history(
-              events, [&](const auto& rows) { store->write_events(rows); }, "events")) {
-        events_stored = event_rows;
-      } else {
-        feedback_refused += event_rows;
-      }
-      events.clear();
-      const auto feedback_rows = static_cast<std::int64_t>(feedback.size());
-      if (store_history(
-              feedback, [&](const auto& rows) { store->write_feedback(rows); }, "motor feedback")) {
-        feedback_stored = feedback_rows;
-      } else {
-        feedback_refused += feedback_rows;
-      }
-      feedback.clear();
-      const auto odometry_rows = static_cast<std::int64_t>(odometry.size());
-      if (store_history(
-              odometry, [&](const auto& rows) { store->write_odometry(rows); }, "odometry")) {
-        odometry_stored = odometry_rows;
-      } else {
-        feedback_refused += odometry_rows;
-      }
-      odometry.clear();
+      store_history(
+          events, [&](const auto& rows) { store->write_events(rows); }, "events", &events_stored);
+      store_history(
+          feedback, [&](const auto& rows) { store->write_feedback(rows); }, "motor feedback",
+          &feedback_stored);
+      store_history(
+          odometry, [&](const auto& rows) { store->write_odometry(rows); }, "odometry",
+          &odometry_stored);
     } catch (const db::ConnectionError& e) {
       failure = e.what();
       store.reset();
