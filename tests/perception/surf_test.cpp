@@ -234,6 +234,72 @@ TEST(Surf, SingleAndMultiThreadedResultsAreIdentical) {
   EXPECT_EQ(cv::norm(one.descriptors, many.descriptors, cv::NORM_INF), 0.0);
 }
 
+// cv::setUseOptimized(false) for the lifetime of a scope.
+class PortableKernels {
+ public:
+  PortableKernels() : was_(cv::useOptimized()) { cv::setUseOptimized(false); }
+  ~PortableKernels() { cv::setUseOptimized(was_); }
+  PortableKernels(const PortableKernels&) = delete;
+  PortableKernels& operator=(const PortableKernels&) = delete;
+
+ private:
+  bool was_;
+};
+
+void expect_identical(const Features& a, const Features& b) {
+  ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
+  for (std::size_t k = 0; k < a.keypoints.size(); ++k) {
+    const cv::KeyPoint& p = a.keypoints[k];
+    const cv::KeyPoint& q = b.keypoints[k];
+    ASSERT_EQ(p.pt, q.pt) << "keypoint " << k;
+    EXPECT_EQ(p.size, q.size) << "keypoint " << k;
+    EXPECT_EQ(p.angle, q.angle) << "keypoint " << k;
+    EXPECT_EQ(p.response, q.response) << "keypoint " << k;
+    EXPECT_EQ(p.class_id, q.class_id) << "keypoint " << k;
+  }
+  ASSERT_EQ(a.descriptors.size(), b.descriptors.size());
+  if (!a.descriptors.empty()) {
+    EXPECT_EQ(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF), 0.0);
+  }
+}
+
+// The AVX2 kernels (responses with the filter sizes compiled in, extremum test, layer copies,
+// orientation and descriptor sampling by gathers, with lane-by-lane clipping at the borders) and
+// the portable code give the same keypoints and descriptors to the bit: full frame, a window
+// reaching the image border, and keypoints given on the border itself.
+TEST(Surf, OptimizedAndPortableKernelsGiveIdenticalResults) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  const cv::Mat image = test::load_gray("graf1.png");
+  auto surf = Surf::create();
+  const cv::Rect window(0, 300, 330, image.rows - 300);
+  std::vector<cv::KeyPoint> edge;
+  for (int x = 0; x < image.cols; x += 37) {
+    edge.emplace_back(static_cast<float>(x), 1.5f, 27.f);
+    edge.emplace_back(static_cast<float>(x) + 0.5f, static_cast<float>(image.rows) - 2.f, 51.f);
+  }
+  Features fast_full, fast_window, fast_edge;
+  fast_full = run(*surf, image);
+  surf->detect_and_compute_in(image, window, fast_window.keypoints, fast_window.descriptors);
+  fast_edge.keypoints = edge;
+  surf->detectAndCompute(image, cv::noArray(), fast_edge.keypoints, fast_edge.descriptors, true);
+  Features portable_full, portable_window, portable_edge;
+  {
+    const PortableKernels portable;
+    portable_full = run(*surf, image);
+    surf->detect_and_compute_in(image, window, portable_window.keypoints,
+                                portable_window.descriptors);
+    portable_edge.keypoints = edge;
+    surf->detectAndCompute(image, cv::noArray(), portable_edge.keypoints, portable_edge.descriptors,
+                           true);
+  }
+  ASSERT_GT(fast_full.keypoints.size(), 1000u);
+  ASSERT_GT(fast_window.keypoints.size(), 100u);
+  ASSERT_EQ(fast_edge.keypoints.size(), edge.size());
+  expect_identical(fast_full, portable_full);
+  expect_identical(fast_window, portable_window);
+  expect_identical(fast_edge, portable_edge);
+}
+
 TEST(Surf, ConvertsColorAndSixteenBitInput) {
   RELAY_REQUIRE_SAMPLE("box.png");
   const cv::Mat gray = load_gray("box.png");

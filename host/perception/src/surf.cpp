@@ -83,9 +83,10 @@ struct HessianFilter {
   float inv_area = 0.f;     // 1 / (lobe * (2 lobe - 1)): one lobe of Dxx or Dyy
   float inv_area_xy = 0.f;  // 1 / lobe^2: one quadrant of Dxy
   int half = 0;             // pixels the filter reaches from its center
+  int lobe = 0;
+  int stride = 0;  // of the integral image, in elements
 
-  HessianFilter(int stride, int size) {
-    const int lobe = size / 3;
+  HessianFilter(int stride_elements, int size) : lobe(size / 3), stride(stride_elements) {
     const int b = (size - 1) / 2;
     half = b;
     inv_area = 1.f / static_cast<float>(lobe * (2 * lobe - 1));
@@ -250,25 +251,149 @@ __attribute__((target("avx2"))) int eval_row_avx2(const HessianFilter& f, const 
 }
 #undef RELAY_SURF_BOX8
 
+// eval_row_avx2 for a filter size known at compile time. The generic kernel keeps its 32 corner
+// offsets in memory and spends a scalar load on each before the vector load it addresses; here
+// the ten integral rows a filter touches are base registers and the columns are immediates, which
+// halves the loads per eight centers. Same operations in the same order, so the responses are
+// bit-identical to the generic kernel's.
+#define RELAY_SURF_AT(r, dx) load8_every<kStep>((r) + i + (dx))
+template <int kStep, int kLobe>
+__attribute__((target("avx2"))) int eval_row_avx2_fixed(const HessianFilter& f, const int* row,
+                                                        int stride, int c, int c1, float* det) {
+  constexpr int L = kLobe;
+  constexpr int B = (3 * L - 1) / 2;
+  const int* const xx_top = row + (-L + 1) * stride;
+  const int* const xx_bottom = row + L * stride;
+  const int* const yy_top = row - B * stride;
+  const int* const yy_bottom = row + (B + 1) * stride;
+  const int* const ym_top = row - (L / 2) * stride;
+  const int* const ym_bottom = row + (L - L / 2) * stride;
+  const int* const xy_top = row - L * stride;
+  const int* const xy_mid0 = row;
+  const int* const xy_mid1 = row + stride;
+  const int* const xy_bottom = row + (L + 1) * stride;
+  const __m256 v_inv = _mm256_set1_ps(f.inv_area);
+  const __m256 v_inv_xy = _mm256_set1_ps(f.inv_area_xy);
+  const __m256 v_w2 = _mm256_set1_ps(kHessianDxyWeight * kHessianDxyWeight);
+  for (; c + 8 <= c1 + 1; c += 8) {
+    const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(c) * kStep;
+    // box(tl, tr, bl, br) = br - tr - bl + tl, as RELAY_SURF_BOX8.
+    const __m256i mid_x =
+        _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xx_bottom, -L / 2 + L),
+                                                           RELAY_SURF_AT(xx_top, -L / 2 + L)),
+                                          RELAY_SURF_AT(xx_bottom, -L / 2)),
+                         RELAY_SURF_AT(xx_top, -L / 2));
+    const __m256i mid_y = _mm256_add_epi32(
+        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(ym_bottom, L), RELAY_SURF_AT(ym_top, L)),
+                         RELAY_SURF_AT(ym_bottom, -L + 1)),
+        RELAY_SURF_AT(ym_top, -L + 1));
+    const __m256i all_x = _mm256_add_epi32(
+        _mm256_sub_epi32(
+            _mm256_sub_epi32(RELAY_SURF_AT(xx_bottom, B + 1), RELAY_SURF_AT(xx_top, B + 1)),
+            RELAY_SURF_AT(xx_bottom, -B)),
+        RELAY_SURF_AT(xx_top, -B));
+    const __m256i all_y = _mm256_add_epi32(
+        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(yy_bottom, L), RELAY_SURF_AT(yy_top, L)),
+                         RELAY_SURF_AT(yy_bottom, -L + 1)),
+        RELAY_SURF_AT(yy_top, -L + 1));
+    const __m256i xy_a = _mm256_add_epi32(
+        _mm256_sub_epi32(
+            _mm256_sub_epi32(RELAY_SURF_AT(xy_mid0, L + 1), RELAY_SURF_AT(xy_top, L + 1)),
+            RELAY_SURF_AT(xy_mid0, 1)),
+        RELAY_SURF_AT(xy_top, 1));
+    const __m256i xy_b = _mm256_add_epi32(
+        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xy_bottom, 0), RELAY_SURF_AT(xy_mid1, 0)),
+                         RELAY_SURF_AT(xy_bottom, -L)),
+        RELAY_SURF_AT(xy_mid1, -L));
+    const __m256i xy_c = _mm256_add_epi32(
+        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xy_mid0, 0), RELAY_SURF_AT(xy_top, 0)),
+                         RELAY_SURF_AT(xy_mid0, -L)),
+        RELAY_SURF_AT(xy_top, -L));
+    const __m256i xy_d = _mm256_add_epi32(
+        _mm256_sub_epi32(
+            _mm256_sub_epi32(RELAY_SURF_AT(xy_bottom, L + 1), RELAY_SURF_AT(xy_mid1, L + 1)),
+            RELAY_SURF_AT(xy_bottom, 1)),
+        RELAY_SURF_AT(xy_mid1, 1));
+    const __m256i three_x = _mm256_add_epi32(_mm256_add_epi32(mid_x, mid_x), mid_x);
+    const __m256i three_y = _mm256_add_epi32(_mm256_add_epi32(mid_y, mid_y), mid_y);
+    const __m256 dxx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(all_x, three_x)), v_inv);
+    const __m256 dyy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(all_y, three_y)), v_inv);
+    const __m256i xy = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_add_epi32(xy_a, xy_b), xy_c), xy_d);
+    const __m256 dxy = _mm256_mul_ps(_mm256_cvtepi32_ps(xy), v_inv_xy);
+    _mm256_storeu_ps(det + c,
+                     unpermute_avx2<kStep>(_mm256_sub_ps(
+                         _mm256_mul_ps(dxx, dyy), _mm256_mul_ps(_mm256_mul_ps(v_w2, dxy), dxy))));
+  }
+  return c;
+}
+#undef RELAY_SURF_AT
+
+using RowKernel = int (*)(const HessianFilter&, const int*, int, int, int, float*);
+
+// The compiled filter sizes: Bay's octaves at the default first step, lobe = step * 2 (interval +
+// 1) + 1 for the layers that are computed rather than copied (9 15 21 27 | 39 51 | 75 99 | 147
+// 195), plus the copied sizes so that a first octave starting at step 2 is covered too.
+RowKernel fixed_row_kernel(int step, int lobe) {
+  switch (step * 1000 + lobe) {
+    case 1003:
+      return eval_row_avx2_fixed<1, 3>;
+    case 1005:
+      return eval_row_avx2_fixed<1, 5>;
+    case 1007:
+      return eval_row_avx2_fixed<1, 7>;
+    case 1009:
+      return eval_row_avx2_fixed<1, 9>;
+    case 2005:
+      return eval_row_avx2_fixed<2, 5>;
+    case 2009:
+      return eval_row_avx2_fixed<2, 9>;
+    case 2013:
+      return eval_row_avx2_fixed<2, 13>;
+    case 2017:
+      return eval_row_avx2_fixed<2, 17>;
+    case 4025:
+      return eval_row_avx2_fixed<4, 25>;
+    case 4033:
+      return eval_row_avx2_fixed<4, 33>;
+    case 8049:
+      return eval_row_avx2_fixed<8, 49>;
+    case 8065:
+      return eval_row_avx2_fixed<8, 65>;
+    default:
+      return nullptr;
+  }
+}
+
+// cv::setUseOptimized(false) turns the AVX2 kernels off as it does OpenCV's own dispatched code;
+// the tests compare both paths.
 bool have_avx2() {
-  static const bool yes = __builtin_cpu_supports("avx2");
-  return yes;
+  static const bool cpu = __builtin_cpu_supports("avx2");
+  return cpu && cv::useOptimized();
 }
 #endif
 
 void HessianFilter::eval_row(const int* row, int c0, int c1, int step, float* det) const {
   int c = c0;
 #ifdef RELAY_SURF_AVX2
-  if (have_avx2()) {
-    if (step == 1) {
-      c = eval_row_avx2<1>(*this, row, c, c1, det);
-    } else if (step == 2) {
-      c = eval_row_avx2<2>(*this, row, c, c1, det);
-    } else if (step == 4) {
-      c = eval_row_avx2<4>(*this, row, c, c1, det);
-    } else if (step == 8) {
-      c = eval_row_avx2<8>(*this, row, c, c1, det);
-    }
+  if (have_avx2() && (step == 1 || step == 2 || step == 4 || step == 8)) {
+    const RowKernel fixed = fixed_row_kernel(step, lobe);
+    const auto avx2 = [&](int from) {
+      if (fixed != nullptr) return fixed(*this, row, stride, from, c1, det);
+      switch (step) {
+        case 1:
+          return eval_row_avx2<1>(*this, row, from, c1, det);
+        case 2:
+          return eval_row_avx2<2>(*this, row, from, c1, det);
+        case 4:
+          return eval_row_avx2<4>(*this, row, from, c1, det);
+        default:
+          return eval_row_avx2<8>(*this, row, from, c1, det);
+      }
+    };
+    c = avx2(c);
+    // The last samples of the row as one more vector overlapping the previous one, instead of up
+    // to seven scalar ones: a sample's response does not depend on the vector it is computed in.
+    if (c <= c1 && c1 + 1 - c0 >= 8) c = avx2(c1 - 7);
   }
 #endif
 #if CV_SIMD128
@@ -295,6 +420,10 @@ struct ResponseLayer {
   // (step / its step)-th of, or -1 when computed (Bay's sizes repeat across octaves: 15,
   // 27, 51...).
   int source = -1;
+  // Pixels around the ROI whose responses are computed: two samples of this layer's step for the
+  // 3x3x3 neighbourhoods of extrema up to one sample outside the ROI, or two samples of the step
+  // of the coarsest layer that copies this one.
+  int pad_px = 0;
   // Only the samples around the requested ROI are computed; the rest keeps stale values and is
   // never read (no clearing, so the buffers can be reused without touching every page).
   std::vector<float> det;
@@ -389,6 +518,66 @@ inline void haar(const IntegralImage& ii, int x, int y, int h, float* dx, float*
   }
 }
 
+#ifdef RELAY_SURF_AVX2
+// Haar wavelets of side 2h at eight positions, `tl` being the integral-image index of each
+// wavelet's top-left corner: haar<false> for eight samples, one gather per corner. The keypoint's
+// samples lie on a rotated grid, so no two share a row of the integral image; as scalar code the
+// sampling was three quarters of a descriptor's instructions.
+__attribute__((target("avx2"), always_inline)) inline void haar8_avx2(const int* data, int stride,
+                                                                      int h, __m256i tl, __m256* dx,
+                                                                      __m256* dy) {
+  const int hs = h * stride;
+  const __m256i a00 = _mm256_i32gather_epi32(data, tl, 4);
+  const __m256i a01 = _mm256_i32gather_epi32(data + h, tl, 4);
+  const __m256i a02 = _mm256_i32gather_epi32(data + 2 * h, tl, 4);
+  const __m256i a10 = _mm256_i32gather_epi32(data + hs, tl, 4);
+  const __m256i a12 = _mm256_i32gather_epi32(data + hs + 2 * h, tl, 4);
+  const __m256i a20 = _mm256_i32gather_epi32(data + 2 * hs, tl, 4);
+  const __m256i a21 = _mm256_i32gather_epi32(data + 2 * hs + h, tl, 4);
+  const __m256i a22 = _mm256_i32gather_epi32(data + 2 * hs + 2 * h, tl, 4);
+  // right - left = (a22 - a02 - a21 + a01) - (a21 - a01 - a20 + a00), exact in integers.
+  const __m256i left = _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(a21, a01), a20), a00);
+  const __m256i right = _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(a22, a02), a21), a01);
+  const __m256i top = _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(a12, a02), a10), a00);
+  const __m256i bottom = _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(a22, a12), a20), a10);
+  *dx = _mm256_cvtepi32_ps(_mm256_sub_epi32(right, left));
+  *dy = _mm256_cvtepi32_ps(_mm256_sub_epi32(bottom, top));
+}
+
+// Haar wavelets of half side h centered at pixels (ix + round(x), iy + round(y)); the conversion
+// rounds to nearest even, as cvRound does. Unchecked, every wavelet must lie inside the integral
+// image; checked, a vector with a wavelet outside takes haar<true> lane by lane.
+template <bool kChecked>
+__attribute__((target("avx2"), always_inline)) inline void haar8_at_avx2(const IntegralImage& ii,
+                                                                         int ix, int iy, int h,
+                                                                         __m256 x, __m256 y,
+                                                                         __m256* dx, __m256* dy) {
+  const __m256i px = _mm256_add_epi32(_mm256_cvtps_epi32(x), _mm256_set1_epi32(ix));
+  const __m256i py = _mm256_add_epi32(_mm256_cvtps_epi32(y), _mm256_set1_epi32(iy));
+  const __m256i vh = _mm256_set1_epi32(h);
+  if constexpr (kChecked) {
+    const __m256i outside =
+        _mm256_or_si256(_mm256_or_si256(_mm256_cmpgt_epi32(vh, px), _mm256_cmpgt_epi32(vh, py)),
+                        _mm256_or_si256(_mm256_cmpgt_epi32(px, _mm256_set1_epi32(ii.width - h)),
+                                        _mm256_cmpgt_epi32(py, _mm256_set1_epi32(ii.height - h))));
+    if (!_mm256_testz_si256(outside, outside)) {
+      alignas(32) std::array<int, 8> xs, ys;
+      alignas(32) std::array<float, 8> rx, ry;
+      _mm256_store_si256(reinterpret_cast<__m256i*>(xs.data()), px);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(ys.data()), py);
+      for (int k = 0; k < 8; ++k) haar<true>(ii, xs[k], ys[k], h, &rx[k], &ry[k]);
+      *dx = _mm256_load_ps(rx.data());
+      *dy = _mm256_load_ps(ry.data());
+      return;
+    }
+  }
+  const __m256i tl =
+      _mm256_add_epi32(_mm256_mullo_epi32(_mm256_sub_epi32(py, vh), _mm256_set1_epi32(ii.stride)),
+                       _mm256_sub_epi32(px, vh));
+  haar8_avx2(ii.data, ii.stride, h, tl, dx, dy);
+}
+#endif
+
 // atan2 in degrees [0, 360) of four samples, max error about 0.02 degrees; it only picks a 5 degree
 // bin. Branch-free: as scalar code its quadrant tests mispredicted on most orientation samples.
 // Zero vectors give 0.
@@ -411,32 +600,60 @@ inline cv::v_float32x4 fast_atan2_deg(const cv::v_float32x4& y, const cv::v_floa
   return cv::v_select((mx == zero) | (a >= cv::v_setall_f32(360.f)), zero, a);
 }
 
-// The orientation grid has 109 samples; the vector pass reads them in fours.
+// The orientation grid has 109 samples; the vector passes read them in fours and eights.
 constexpr int kMaxOrientationSamples = 112;
 
-struct OrientationSample {
-  int i, j;
-  float weight;
+// Sample grid of the orientation assignment: radius 6s at step s, as offsets in units of s and
+// Gaussian weights. The entries past `count` are (0, 0) with weight 0, so that vector passes can
+// read whole vectors at the keypoint's own pixel.
+struct OrientationGrid {
+  int count = 0;
+  alignas(32) std::array<float, kMaxOrientationSamples> i{};
+  alignas(32) std::array<float, kMaxOrientationSamples> j{};
+  alignas(32) std::array<float, kMaxOrientationSamples> weight{};
 };
 
-// Sample grid of the orientation assignment: radius 6s at step s.
-const std::vector<OrientationSample>& orientation_samples() {
-  static const std::vector<OrientationSample> samples = [] {
-    std::vector<OrientationSample> out;
+const OrientationGrid& orientation_grid() {
+  static const OrientationGrid grid = [] {
+    OrientationGrid out;
     for (int i = -6; i <= 6; ++i) {
       for (int j = -6; j <= 6; ++j) {
         if (i * i + j * j < 36) {
-          out.push_back({i, j,
-                         std::exp(-static_cast<float>(i * i + j * j) /
-                                  (2.f * kOrientationSigma * kOrientationSigma))});
+          CV_Assert(out.count < kMaxOrientationSamples);
+          out.i[out.count] = static_cast<float>(i);
+          out.j[out.count] = static_cast<float>(j);
+          out.weight[out.count] = std::exp(-static_cast<float>(i * i + j * j) /
+                                           (2.f * kOrientationSigma * kOrientationSigma));
+          ++out.count;
         }
       }
     }
-    CV_Assert(static_cast<int>(out.size()) <= kMaxOrientationSamples);
     return out;
   }();
-  return samples;
+  return grid;
 }
+
+#ifdef RELAY_SURF_AVX2
+// The weighted responses of every orientation sample (and of the padding) of a keypoint whose
+// samples all lie inside the integral image, as the scalar loop computes them.
+template <bool kChecked>
+__attribute__((target("avx2"))) void orientation_responses_avx2(const IntegralImage& ii, int ix,
+                                                                int iy, float fx, float fy, float s,
+                                                                int h, const OrientationGrid& grid,
+                                                                float* wx, float* wy) {
+  const __m256 vs = _mm256_set1_ps(s);
+  const __m256 vfx = _mm256_set1_ps(fx), vfy = _mm256_set1_ps(fy);
+  for (int k = 0; k < kMaxOrientationSamples; k += 8) {
+    const __m256 x = _mm256_add_ps(vfx, _mm256_mul_ps(_mm256_load_ps(&grid.i[k]), vs));
+    const __m256 y = _mm256_add_ps(vfy, _mm256_mul_ps(_mm256_load_ps(&grid.j[k]), vs));
+    __m256 dx, dy;
+    haar8_at_avx2<kChecked>(ii, ix, iy, h, x, y, &dx, &dy);
+    const __m256 w = _mm256_load_ps(&grid.weight[k]);
+    _mm256_store_ps(wx + k, _mm256_mul_ps(dx, w));
+    _mm256_store_ps(wy + k, _mm256_mul_ps(dy, w));
+  }
+}
+#endif
 
 template <bool kChecked>
 float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, float s) {
@@ -447,21 +664,25 @@ float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, floa
   const int h = std::max(1, cvRound(2.f * s));  // wavelet side 4s
   // The weighted responses of every sample first, then their bins four at a time, then the sums
   // in sample order (so the floats are those of a plain loop).
-  const std::vector<OrientationSample>& samples = orientation_samples();
-  const int n = static_cast<int>(samples.size());
-  alignas(16) std::array<float, kMaxOrientationSamples> wx{};
-  alignas(16) std::array<float, kMaxOrientationSamples> wy{};
+  const OrientationGrid& grid = orientation_grid();
+  const int n = grid.count;
+  alignas(32) std::array<float, kMaxOrientationSamples> wx{};
+  alignas(32) std::array<float, kMaxOrientationSamples> wy{};
   alignas(16) std::array<int, kMaxOrientationSamples> bins{};
-  std::array<bool, kMaxOrientationSamples> skip{};
-  for (int k = 0; k < n; ++k) {
-    const OrientationSample& smp = samples[k];
-    const int x = ix + cvRound(fx + static_cast<float>(smp.i) * s);
-    const int y = iy + cvRound(fy + static_cast<float>(smp.j) * s);
+  bool done = false;
+#ifdef RELAY_SURF_AVX2
+  if (have_avx2()) {
+    orientation_responses_avx2<kChecked>(ii, ix, iy, fx, fy, s, h, grid, wx.data(), wy.data());
+    done = true;
+  }
+#endif
+  for (int k = 0; k < n && !done; ++k) {
+    const int x = ix + cvRound(fx + grid.i[k] * s);
+    const int y = iy + cvRound(fy + grid.j[k] * s);
     float dx = 0.f, dy = 0.f;
     haar<kChecked>(ii, x, y, h, &dx, &dy);
-    skip[k] = dx == 0.f && dy == 0.f;
-    wx[k] = dx * smp.weight;
-    wy[k] = dy * smp.weight;
+    wx[k] = dx * grid.weight[k];
+    wy[k] = dy * grid.weight[k];
   }
   const cv::v_float32x4 bin_width = cv::v_setall_f32(5.f);
   const cv::v_int32x4 last_bin = cv::v_setall_s32(kOrientationBins - 1);
@@ -472,7 +693,8 @@ float dominant_orientation_deg(const IntegralImage& ii, float kx, float ky, floa
   std::array<float, kOrientationBins> bin_x{};
   std::array<float, kOrientationBins> bin_y{};
   for (int k = 0; k < n; ++k) {
-    if (skip[k]) continue;
+    // A zero wavelet response has no direction (and a nonzero one stays nonzero once weighted).
+    if (wx[k] == 0.f && wy[k] == 0.f) continue;
     bin_x[bins[k]] += wx[k];
     bin_y[bins[k]] += wy[k];
   }
@@ -537,6 +759,56 @@ const DescriptorWeights& descriptor_weights() {
   return w;
 }
 
+#ifdef RELAY_SURF_AVX2
+// The descriptor's 24 x 24 samples of a keypoint whose window lies inside the integral image, as
+// the scalar loop in describe() computes them, eight at a time along each row.
+template <bool kChecked>
+__attribute__((target("avx2"))) void descriptor_samples_avx2(const IntegralImage& ii, int ix,
+                                                             int iy, int h, const float* x0,
+                                                             const float* y0, float step_x,
+                                                             float step_y, float c, float sn,
+                                                             float* samples) {
+  constexpr int n = kDescriptorSamples;
+  static_assert(n % 8 == 0);
+  const __m256 vc = _mm256_set1_ps(c), vsn = _mm256_set1_ps(sn), vnsn = _mm256_set1_ps(-sn);
+  const __m256 vsx = _mm256_set1_ps(step_x), vsy = _mm256_set1_ps(step_y);
+  const __m256 sign = _mm256_set1_ps(-0.f);
+  for (int v = 0; v < n; ++v) {
+    const __m256 vx0 = _mm256_set1_ps(x0[v]), vy0 = _mm256_set1_ps(y0[v]);
+    for (int u = 0; u < n; u += 8) {
+      const __m256 fu = _mm256_add_ps(_mm256_set1_ps(static_cast<float>(u)),
+                                      _mm256_setr_ps(0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f));
+      const __m256 x = _mm256_add_ps(vx0, _mm256_mul_ps(fu, vsx));
+      const __m256 y = _mm256_add_ps(vy0, _mm256_mul_ps(fu, vsy));
+      __m256 rx, ry;
+      haar8_at_avx2<kChecked>(ii, ix, iy, h, x, y, &rx, &ry);
+      const __m256 du = _mm256_add_ps(_mm256_mul_ps(vc, rx), _mm256_mul_ps(vsn, ry));
+      const __m256 dv = _mm256_add_ps(_mm256_mul_ps(vnsn, rx), _mm256_mul_ps(vc, ry));
+      const __m256 adu = _mm256_andnot_ps(sign, du);
+      const __m256 adv = _mm256_andnot_ps(sign, dv);
+      // Eight (du, dv, |du|, |dv|) quadruples in sample order.
+      const __m256 t0 = _mm256_unpacklo_ps(du, dv);    // 0 1 | 4 5
+      const __m256 t1 = _mm256_unpackhi_ps(du, dv);    // 2 3 | 6 7
+      const __m256 t2 = _mm256_unpacklo_ps(adu, adv);  // 0 1 | 4 5
+      const __m256 t3 = _mm256_unpackhi_ps(adu, adv);  // 2 3 | 6 7
+      const __m256 q0 = _mm256_castpd_ps(
+          _mm256_unpacklo_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t2)));  // 0 | 4
+      const __m256 q1 = _mm256_castpd_ps(
+          _mm256_unpackhi_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t2)));  // 1 | 5
+      const __m256 q2 = _mm256_castpd_ps(
+          _mm256_unpacklo_pd(_mm256_castps_pd(t1), _mm256_castps_pd(t3)));  // 2 | 6
+      const __m256 q3 = _mm256_castpd_ps(
+          _mm256_unpackhi_pd(_mm256_castps_pd(t1), _mm256_castps_pd(t3)));  // 3 | 7
+      float* out = samples + (v * n + u) * 4;
+      _mm256_store_ps(out, _mm256_permute2f128_ps(q0, q1, 0x20));
+      _mm256_store_ps(out + 8, _mm256_permute2f128_ps(q2, q3, 0x20));
+      _mm256_store_ps(out + 16, _mm256_permute2f128_ps(q0, q1, 0x31));
+      _mm256_store_ps(out + 24, _mm256_permute2f128_ps(q2, q3, 0x31));
+    }
+  }
+}
+#endif
+
 template <bool kChecked>
 void describe(const IntegralImage& ii, float kx, float ky, float s, float angle_deg, float* out) {
   const DescriptorWeights& weights = descriptor_weights();
@@ -549,19 +821,30 @@ void describe(const IntegralImage& ii, float kx, float ky, float s, float angle_
   const float fx = kx - static_cast<float>(ix), fy = ky - static_cast<float>(iy);
   constexpr int n = kDescriptorSamples;
   // Per sample (du, dv, |du|, |dv|): responses along the keypoint's axes and their magnitudes.
-  alignas(16) std::array<float, n * n * 4> samples;
+  alignas(32) std::array<float, n * n * 4> samples;
   {
     const float start = -0.5f * static_cast<float>(n - 1) * s;  // sample centers at (k - 11.5) s
     const float step_x = c * s, step_y = sn * s;
+    // Position of sample (0, v) of each row, then steps of s along the keypoint's x axis.
+    std::array<float, n> x0{}, y0{};
     for (int v = 0; v < n; ++v) {
       const float fv = start + static_cast<float>(v) * s;
-      // Position of sample (0, v), then steps of s along the keypoint's x axis.
-      const float x0 = fx + c * start - sn * fv;
-      const float y0 = fy + sn * start + c * fv;
+      x0[v] = fx + c * start - sn * fv;
+      y0[v] = fy + sn * start + c * fv;
+    }
+    bool done = false;
+#ifdef RELAY_SURF_AVX2
+    if (have_avx2()) {
+      descriptor_samples_avx2<kChecked>(ii, ix, iy, h, x0.data(), y0.data(), step_x, step_y, c, sn,
+                                        samples.data());
+      done = true;
+    }
+#endif
+    for (int v = 0; v < n && !done; ++v) {
       float* row = samples.data() + v * n * 4;
       for (int u = 0; u < n; ++u) {
-        const float x = x0 + static_cast<float>(u) * step_x;
-        const float y = y0 + static_cast<float>(u) * step_y;
+        const float x = x0[v] + static_cast<float>(u) * step_x;
+        const float y = y0[v] + static_cast<float>(u) * step_y;
         float rx = 0.f, ry = 0.f;
         haar<kChecked>(ii, ix + cvRound(x), iy + cvRound(y), h, &rx, &ry);
         const float du = c * rx + sn * ry;
@@ -663,6 +946,83 @@ bool solve_3x3(const cv::Matx33d& a, const cv::Vec3d& b, cv::Vec3d* x) {
   return true;
 }
 
+#ifdef RELAY_SURF_AVX2
+// Lanes where v is above the three samples of a row centered on each lane's column.
+__attribute__((target("avx2"), always_inline)) inline __m256 above_row3_avx2(__m256 v,
+                                                                             const float* p) {
+  return _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(v, _mm256_loadu_ps(p - 1), _CMP_GT_OQ),
+                                     _mm256_cmp_ps(v, _mm256_loadu_ps(p), _CMP_GT_OQ)),
+                       _mm256_cmp_ps(v, _mm256_loadu_ps(p + 1), _CMP_GT_OQ));
+}
+
+// Scans one row of a middle layer eight samples at a time from column *c while whole vectors fit
+// before c1, and stops after the first vector holding strict 3x3x3 maxima above the threshold:
+// their columns go to `columns` and their number is returned (0 at the end of the vectors, *c
+// then being the first column left to the narrower passes). The rows are those of the three
+// layers at the same row index; all three have `cols` samples per row.
+__attribute__((target("avx2"))) int extrema8_avx2(const float* below, const float* mid,
+                                                  const float* above, int cols, float threshold,
+                                                  int* c, int c1, int* columns) {
+  const __m256 v_threshold = _mm256_set1_ps(threshold);
+  for (; *c + 8 <= c1 + 1; *c += 8) {
+    const int x = *c;
+    const __m256 v = _mm256_loadu_ps(mid + x);
+    // Own layer first: on a textured target most samples that clear the threshold still fail
+    // against their eight neighbours.
+    __m256 keep =
+        _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(v, v_threshold, _CMP_GT_OQ),
+                                    _mm256_cmp_ps(v, _mm256_loadu_ps(mid + x - 1), _CMP_GT_OQ)),
+                      _mm256_cmp_ps(v, _mm256_loadu_ps(mid + x + 1), _CMP_GT_OQ));
+    keep = _mm256_and_ps(keep, _mm256_and_ps(above_row3_avx2(v, mid + x - cols),
+                                             above_row3_avx2(v, mid + x + cols)));
+    if (_mm256_testz_ps(keep, keep)) continue;
+    for (const float* layer : {below, above}) {
+      keep = _mm256_and_ps(
+          keep, _mm256_and_ps(above_row3_avx2(v, layer + x - cols), above_row3_avx2(v, layer + x)));
+      keep = _mm256_and_ps(keep, above_row3_avx2(v, layer + x + cols));
+    }
+    int mask = _mm256_movemask_ps(keep);
+    if (mask == 0) continue;
+    int found = 0;
+    while (mask != 0) {
+      columns[found++] = x + __builtin_ctz(static_cast<unsigned>(mask));
+      mask &= mask - 1;
+    }
+    *c += 8;
+    return found;
+  }
+  return 0;
+}
+#endif
+
+#ifdef RELAY_SURF_AVX2
+// out[c] = in[c * kStep] for c in [c, c1], eight at a time; returns the first column left.
+template <int kStep>
+__attribute__((target("avx2"))) int copy_every_avx2(const float* in, int c, int c1, float* out) {
+  const int* src = reinterpret_cast<const int*>(in);
+  for (; c + 8 <= c1 + 1; c += 8) {
+    _mm256_storeu_ps(
+        out + c, unpermute_avx2<kStep>(_mm256_castsi256_ps(load8_every<kStep>(src + c * kStep))));
+  }
+  return c;
+}
+#endif
+
+// A coarser layer's samples taken from a finer layer with the same filter: every f-th sample of
+// columns [c0 * f, c1 * f] of a row. The vector loads read up to 3 (f = 4) samples past the last
+// one taken, still within the row: a layer's last sample is half a filter (at least 4 samples of
+// the finer layer) before the row's end.
+void copy_every(const float* in, int f, int c0, int c1, float* out) {
+  int c = c0;
+#ifdef RELAY_SURF_AVX2
+  if (have_avx2()) {
+    if (f == 2) c = copy_every_avx2<2>(in, c, c1, out);
+    if (f == 4) c = copy_every_avx2<4>(in, c, c1, out);
+  }
+#endif
+  for (; c <= c1; ++c) out[c] = in[c * f];
+}
+
 struct Band {
   int layer, row_begin, row_end;
 };
@@ -731,9 +1091,11 @@ class FastHessian {
 
     for (int li = 0; li < count_; ++li) {
       layers[li].source = -1;
+      layers[li].pad_px = 2 * layers[li].step;
       for (int lj = 0; lj < li && layers[li].source < 0; ++lj) {
         if (layers[lj].filter_size == layers[li].filter_size && layers[lj].source < 0) {
           layers[li].source = lj;
+          layers[lj].pad_px = std::max(layers[lj].pad_px, layers[li].pad_px);
         }
       }
     }
@@ -765,7 +1127,7 @@ class FastHessian {
             for (int r = band.row_begin; r < band.row_end; ++r) {
               const float* in = src.det.data() + static_cast<size_t>(r) * f * src.cols;
               float* out = layer.det.data() + static_cast<size_t>(r) * layer.cols;
-              for (int c = c0; c <= c1; ++c) out[c] = in[c * f];
+              copy_every(in, f, c0, c1, out);
             }
             continue;
           }
@@ -780,10 +1142,9 @@ class FastHessian {
     }
   }
 
-  // Samples of a layer that are computed: the ROI grown by two samples of the coarsest layer, so
-  // every layer covers its 3x3x3 neighbourhoods and a copied layer's source covers the copy.
+  // Samples of a layer that are computed: the ROI grown by the layer's pad_px.
   void computed_samples(const ResponseLayer& layer, int* c0, int* c1, int* r0, int* r1) const {
-    const int pad = 2 * (params_.initial_sampling_step << std::max(0, octaves_ - 1));
+    const int pad = layer.pad_px;
     *c0 = std::max(layer.first_col, ceil_div(std::max(0, roi_.x - pad), layer.step));
     *c1 = std::min(layer.last_col, floor_div(roi_.x + roi_.width - 1 + pad, layer.step));
     *r0 = std::max(layer.first_row, ceil_div(std::max(0, roi_.y - pad), layer.step));
@@ -836,6 +1197,18 @@ class FastHessian {
     for (int r = row_begin; r < row_end; ++r) {
       const float* row = mid.det.data() + static_cast<size_t>(r) * cols;
       int c = c0;
+#ifdef RELAY_SURF_AVX2
+      if (have_avx2()) {
+        const std::size_t at = static_cast<std::size_t>(r) * cols;
+        std::array<int, 8> lanes{};
+        while (true) {
+          const int found = extrema8_avx2(below.det.data() + at, row, above.det.data() + at, cols,
+                                          threshold, &c, c1, lanes.data());
+          if (found == 0) break;
+          for (int k = 0; k < found; ++k) interpolate(li, r, lanes[k], out);
+        }
+      }
+#endif
 #if CV_SIMD128
       // On a textured target a good share of the samples clears the threshold, but only about
       // one in thirteen of those is also above its eight neighbours in the same layer: the tests
