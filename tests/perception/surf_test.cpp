@@ -298,6 +298,27 @@ TEST(Surf, OptimizedAndPortableKernelsGiveIdenticalResults) {
   expect_identical(fast_full, portable_full);
   expect_identical(fast_window, portable_window);
   expect_identical(fast_edge, portable_edge);
+
+  // Windows narrower than one vector take the narrow paths of the extremum test: around every
+  // full-frame keypoint of the first octave, a 5 x 5 window must find it again either way.
+  int tiny = 0;
+  for (std::size_t k = 0; k < fast_full.keypoints.size(); k += 17) {
+    const cv::KeyPoint& kp = fast_full.keypoints[k];
+    if (kp.octave != 0) continue;
+    const cv::Rect w(cvRound(kp.pt.x) - 2, cvRound(kp.pt.y) - 2, 5, 5);
+    Features fast, portable;
+    surf->detect_and_compute_in(image, w, fast.keypoints, fast.descriptors);
+    {
+      const PortableKernels portable_kernels;
+      surf->detect_and_compute_in(image, w, portable.keypoints, portable.descriptors);
+    }
+    EXPECT_TRUE(std::any_of(fast.keypoints.begin(), fast.keypoints.end(),
+                            [&](const cv::KeyPoint& q) { return q.pt == kp.pt; }))
+        << "keypoint at " << kp.pt;
+    expect_identical(fast, portable);
+    ++tiny;
+  }
+  EXPECT_GT(tiny, 20);
 }
 
 TEST(Surf, ConvertsColorAndSixteenBitInput) {

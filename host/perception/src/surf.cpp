@@ -424,6 +424,9 @@ struct ResponseLayer {
   // 3x3x3 neighbourhoods of extrema up to one sample outside the ROI, or two samples of the step
   // of the coarsest layer that copies this one.
   int pad_px = 0;
+  // Computed only around the candidates of its neighbouring middle layer, in the extremum test
+  // (see FastHessian::lazy_layer).
+  bool lazy = false;
   // Only the samples around the requested ROI are computed; the rest keeps stale values and is
   // never read (no clearing, so the buffers can be reused without touching every page).
   std::vector<float> det;
@@ -955,43 +958,32 @@ __attribute__((target("avx2"), always_inline)) inline __m256 above_row3_avx2(__m
                        _mm256_cmp_ps(v, _mm256_loadu_ps(p + 1), _CMP_GT_OQ));
 }
 
-// Scans one row of a middle layer eight samples at a time from column *c while whole vectors fit
-// before c1, and stops after the first vector holding strict 3x3x3 maxima above the threshold:
-// their columns go to `columns` and their number is returned (0 at the end of the vectors, *c
-// then being the first column left to the narrower passes). The rows are those of the three
-// layers at the same row index; all three have `cols` samples per row.
-__attribute__((target("avx2"))) int extrema8_avx2(const float* below, const float* mid,
-                                                  const float* above, int cols, float threshold,
-                                                  int* c, int c1, int* columns) {
+// The columns in [c0, c1] (at least eight) of a row of a middle layer whose sample is above the
+// threshold and above its eight neighbours in the layer (rows of `cols` samples), in column
+// order; returns their number. The last vector overlaps the one before, its lanes already tested
+// masked off.
+__attribute__((target("avx2"))) int same_layer_maxima_avx2(const float* row, int cols,
+                                                           float threshold, int c0, int c1,
+                                                           int* columns) {
   const __m256 v_threshold = _mm256_set1_ps(threshold);
-  for (; *c + 8 <= c1 + 1; *c += 8) {
-    const int x = *c;
-    const __m256 v = _mm256_loadu_ps(mid + x);
-    // Own layer first: on a textured target most samples that clear the threshold still fail
-    // against their eight neighbours.
-    __m256 keep =
+  int found = 0;
+  for (int x = c0; x <= c1;) {
+    const int start = std::min(x, c1 - 7);
+    const float* p = row + start;
+    const __m256 v = _mm256_loadu_ps(p);
+    const __m256 keep = _mm256_and_ps(
         _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(v, v_threshold, _CMP_GT_OQ),
-                                    _mm256_cmp_ps(v, _mm256_loadu_ps(mid + x - 1), _CMP_GT_OQ)),
-                      _mm256_cmp_ps(v, _mm256_loadu_ps(mid + x + 1), _CMP_GT_OQ));
-    keep = _mm256_and_ps(keep, _mm256_and_ps(above_row3_avx2(v, mid + x - cols),
-                                             above_row3_avx2(v, mid + x + cols)));
-    if (_mm256_testz_ps(keep, keep)) continue;
-    for (const float* layer : {below, above}) {
-      keep = _mm256_and_ps(
-          keep, _mm256_and_ps(above_row3_avx2(v, layer + x - cols), above_row3_avx2(v, layer + x)));
-      keep = _mm256_and_ps(keep, above_row3_avx2(v, layer + x + cols));
-    }
-    int mask = _mm256_movemask_ps(keep);
-    if (mask == 0) continue;
-    int found = 0;
+                                    _mm256_cmp_ps(v, _mm256_loadu_ps(p - 1), _CMP_GT_OQ)),
+                      _mm256_cmp_ps(v, _mm256_loadu_ps(p + 1), _CMP_GT_OQ)),
+        _mm256_and_ps(above_row3_avx2(v, p - cols), above_row3_avx2(v, p + cols)));
+    unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(keep)) & (0xffu << (x - start));
     while (mask != 0) {
-      columns[found++] = x + __builtin_ctz(static_cast<unsigned>(mask));
+      columns[found++] = start + __builtin_ctz(mask);
       mask &= mask - 1;
     }
-    *c += 8;
-    return found;
+    x = start + 8;
   }
-  return 0;
+  return found;
 }
 #endif
 
@@ -1035,6 +1027,7 @@ struct SurfBuffers {
   std::vector<Band> bands;
   std::vector<Band> tasks;
   std::vector<std::vector<cv::KeyPoint>> found;
+  std::vector<std::vector<float>> scratch;  // per extremum task: rows of the lazy layers
 };
 
 // Fast-Hessian detector over an integral image of a region of the frame. Keypoints are searched
@@ -1064,6 +1057,21 @@ class FastHessian {
     *r1 = floor_div(roi_.y + roi_.height - 1 + step, step);
   }
 
+  // The outer layers of the first octave (filters 9 and 27 by default) are read only by the
+  // extremum test of the middle layer next to them (27 is computed again at step 2 for the coarser
+  // octaves). Roughly one sample in sixty passes the threshold and its own layer's 3x3 test, so
+  // their responses are computed only around those, with the same kernels: half of the finest
+  // octave's work, and the same keypoints. Only with the AVX2 extremum test, which computes them.
+  bool lazy_layer(int octave, int interval) const {
+#ifdef RELAY_SURF_AVX2
+    return octave == 0 && (interval == 0 || interval == params_.intervals - 1) && have_avx2();
+#else
+    (void)octave;
+    (void)interval;
+    return false;
+#endif
+  }
+
   void build_layers() {
     std::vector<ResponseLayer>& layers = ws_.layers;
     std::size_t used = 0;
@@ -1082,8 +1090,11 @@ class FastHessian {
         layer.last_col = (ii_.width - 1 - b) / step;
         layer.first_row = ceil_div(b, step);
         layer.last_row = (ii_.height - 1 - b) / step;
-        // resize keeps the capacity; only growth touches new memory.
-        layer.det.resize(static_cast<size_t>(layer.rows) * layer.cols);
+        // Never shrunk: the region changes size from frame to frame, and growing a vector again
+        // value-initializes the regained elements.
+        const std::size_t samples = static_cast<size_t>(layer.rows) * layer.cols;
+        if (layer.det.size() < samples) layer.det.resize(samples);
+        layer.lazy = lazy_layer(o, l);
       }
     }
     count_ = static_cast<int>(used);
@@ -1092,8 +1103,10 @@ class FastHessian {
     for (int li = 0; li < count_; ++li) {
       layers[li].source = -1;
       layers[li].pad_px = 2 * layers[li].step;
+      if (layers[li].lazy) continue;
       for (int lj = 0; lj < li && layers[li].source < 0; ++lj) {
-        if (layers[lj].filter_size == layers[li].filter_size && layers[lj].source < 0) {
+        if (layers[lj].filter_size == layers[li].filter_size && layers[lj].source < 0 &&
+            !layers[lj].lazy) {
           layers[li].source = lj;
           layers[lj].pad_px = std::max(layers[lj].pad_px, layers[li].pad_px);
         }
@@ -1108,7 +1121,7 @@ class FastHessian {
       constexpr int kBandRows = 16;
       for (int li = 0; li < count_; ++li) {
         const ResponseLayer& layer = layers[li];
-        if ((layer.source >= 0) != copies) continue;
+        if (layer.lazy || (layer.source >= 0) != copies) continue;
         int c0, c1, r0, r1;
         computed_samples(layer, &c0, &c1, &r0, &r1);
         for (int r = r0; r <= r1; r += kBandRows) {
@@ -1169,10 +1182,11 @@ class FastHessian {
     }
     std::vector<std::vector<cv::KeyPoint>>& found = ws_.found;
     if (found.size() < tasks.size()) found.resize(tasks.size());
+    if (ws_.scratch.size() < tasks.size()) ws_.scratch.resize(tasks.size());
     for (std::size_t k = 0; k < tasks.size(); ++k) found[k].clear();
     cv::parallel_for_(cv::Range(0, static_cast<int>(tasks.size())), [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k)
-        scan(tasks[k].layer, tasks[k].row_begin, tasks[k].row_end, found[k]);
+        scan(tasks[k].layer, tasks[k].row_begin, tasks[k].row_end, found[k], ws_.scratch[k]);
     });
     std::size_t total = 0;
     for (std::size_t k = 0; k < tasks.size(); ++k) total += found[k].size();
@@ -1184,7 +1198,40 @@ class FastHessian {
     return keypoints;
   }
 
-  void scan(int li, int row_begin, int row_end, std::vector<cv::KeyPoint>& out) const {
+  // Three rows of a layer around a sample: at(dr, dc) is the response at (r + dr, c + dc), dr and
+  // dc in -1..1.
+  struct Neighbourhood {
+    std::array<const float*, 3> rows{};
+    float at(int dr, int dc) const { return rows[1 + dr][dc]; }
+    Neighbourhood shifted(int dc) const { return {{rows[0] + dc, rows[1] + dc, rows[2] + dc}}; }
+  };
+
+  // Rows r - 1..r + 1 around column c of a layer whose responses are stored.
+  static Neighbourhood stored(const ResponseLayer& layer, int r, int c) {
+    Neighbourhood n;
+    for (int k = 0; k < 3; ++k) {
+      n.rows[k] = layer.det.data() + static_cast<std::size_t>(r - 1 + k) * layer.cols + c;
+    }
+    return n;
+  }
+
+  // The same for any layer: a lazy layer's responses at columns c - 1..c + 1 + extra are computed
+  // with `filter` into `scratch` (three rows of the layer's width) first.
+  Neighbourhood neighbourhood(const ResponseLayer& layer, const HessianFilter& filter, int r, int c,
+                              int extra, float* scratch) const {
+    if (!layer.lazy) return stored(layer, r, c);
+    Neighbourhood n;
+    for (int k = 0; k < 3; ++k) {
+      float* out = scratch + static_cast<std::size_t>(k) * layer.cols;
+      filter.eval_row(ii_.data + (r - 1 + k) * layer.step * ii_.stride, c - 1, c + 1 + extra,
+                      layer.step, out);
+      n.rows[k] = out + c;
+    }
+    return n;
+  }
+
+  void scan(int li, int row_begin, int row_end, std::vector<cv::KeyPoint>& out,
+            std::vector<float>& scratch) const {
     const ResponseLayer& below = ws_.layers[li - 1];
     const ResponseLayer& mid = ws_.layers[li];
     const ResponseLayer& above = ws_.layers[li + 1];
@@ -1194,19 +1241,34 @@ class FastHessian {
     roi_samples(above.step, &c0, &c1, &r0, &r1);
     c0 = std::max(above.first_col + 1, c0);
     c1 = std::min(above.last_col - 1, c1);
+    const bool any_lazy = below.lazy || above.lazy;
+    // Three rows of each of the layers around, and the candidate columns of one row.
+    static_assert(sizeof(int) == sizeof(float));
+    if (scratch.size() < 7u * cols) scratch.resize(7u * cols);
+    float* const below_rows = scratch.data();
+    float* const above_rows = scratch.data() + 3 * cols;
+    int* const candidates = reinterpret_cast<int*>(scratch.data() + 6 * cols);
+    const HessianFilter below_filter(ii_.stride, below.filter_size);
+    const HessianFilter above_filter(ii_.stride, above.filter_size);
     for (int r = row_begin; r < row_end; ++r) {
       const float* row = mid.det.data() + static_cast<size_t>(r) * cols;
       int c = c0;
 #ifdef RELAY_SURF_AVX2
-      if (have_avx2()) {
-        const std::size_t at = static_cast<std::size_t>(r) * cols;
-        std::array<int, 8> lanes{};
-        while (true) {
-          const int found = extrema8_avx2(below.det.data() + at, row, above.det.data() + at, cols,
-                                          threshold, &c, c1, lanes.data());
-          if (found == 0) break;
-          for (int k = 0; k < found; ++k) interpolate(li, r, lanes[k], out);
+      if (have_avx2() && c1 + 1 - c0 >= 8) {
+        // The samples above the threshold and their own layer's eight neighbours, eight at a
+        // time (about one in sixty), then the other two layers for each of those: a lazy layer's
+        // 3x3 computed for it alone.
+        const int n = same_layer_maxima_avx2(row, cols, threshold, c0, c1, candidates);
+        for (int k = 0; k < n; ++k) {
+          const int cc = candidates[k];
+          const float v = row[cc];
+          const Neighbourhood nb = neighbourhood(below, below_filter, r, cc, 5, below_rows);
+          if (!is_strict_max(v, nb, false)) continue;
+          const Neighbourhood na = neighbourhood(above, above_filter, r, cc, 5, above_rows);
+          if (!is_strict_max(v, na, false)) continue;
+          interpolate(li, r, cc, nb, na, out);
         }
+        c = c1 + 1;
       }
 #endif
 #if CV_SIMD128
@@ -1215,7 +1277,7 @@ class FastHessian {
       // run four samples at a time, the other two layers only for the few that pass. (Testing the
       // threshold alone left the neighbour loop a third of the window search.)
       const cv::v_float32x4 v_threshold = cv::v_setall_f32(threshold);
-      for (; c + 4 <= c1 + 1; c += 4) {
+      for (; !any_lazy && c + 4 <= c1 + 1; c += 4) {
         const cv::v_float32x4 v = cv::v_load(row + c);
         const std::size_t at = static_cast<std::size_t>(r) * cols + c;
         cv::v_float32x4 keep =
@@ -1228,11 +1290,22 @@ class FastHessian {
         }
         const int lanes = cv::v_signmask(keep);
         for (int k = 0; k < 4; ++k) {
-          if ((lanes >> k) & 1) interpolate(li, r, c + k, out);
+          if ((lanes >> k) & 1) {
+            interpolate(li, r, c + k, stored(below, r, c + k), stored(above, r, c + k), out);
+          }
         }
       }
 #endif
-      for (; c <= c1; ++c) check(row[c], li, r, c, below, mid, above, cols, out);
+      for (; c <= c1; ++c) {
+        const float v = row[c];
+        if (v <= threshold) continue;
+        if (!is_strict_max(v, stored(mid, r, c), true)) continue;
+        const Neighbourhood nb = neighbourhood(below, below_filter, r, c, 0, below_rows);
+        if (!is_strict_max(v, nb, false)) continue;
+        const Neighbourhood na = neighbourhood(above, above_filter, r, c, 0, above_rows);
+        if (!is_strict_max(v, na, false)) continue;
+        interpolate(li, r, c, nb, na, out);
+      }
     }
   }
 
@@ -1243,42 +1316,32 @@ class FastHessian {
   }
 #endif
 
-  void check(float v, int li, int r, int c, const ResponseLayer& below, const ResponseLayer& mid,
-             const ResponseLayer& above, int cols, std::vector<cv::KeyPoint>& out) const {
-    if (v <= static_cast<float>(params_.hessian_threshold)) return;
-    if (!is_strict_max(v, r, c, below, mid, above, cols)) return;
-    interpolate(li, r, c, out);
-  }
-
-  static bool is_strict_max(float v, int r, int c, const ResponseLayer& below,
-                            const ResponseLayer& mid, const ResponseLayer& above, int cols) {
-    // The same layer first: most candidates fail against their own neighbours.
-    for (const ResponseLayer* layer : {&mid, &below, &above}) {
-      const float* p = layer->det.data() + static_cast<size_t>(r - 1) * cols + (c - 1);
-      for (int dr = 0; dr < 3; ++dr, p += cols) {
-        for (int dc = 0; dc < 3; ++dc) {
-          if (layer == &mid && dr == 1 && dc == 1) continue;
-          if (p[dc] >= v) return false;
-        }
+  // v above the nine samples of a neighbourhood (eight when it is v's own layer's).
+  static bool is_strict_max(float v, const Neighbourhood& n, bool own_layer) {
+    for (int dr = -1; dr <= 1; ++dr) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        if (own_layer && dr == 0 && dc == 0) continue;
+        if (n.at(dr, dc) >= v) return false;
       }
     }
     return true;
   }
 
-  void interpolate(int li, int r, int c, std::vector<cv::KeyPoint>& out) const {
-    const ResponseLayer& b = ws_.layers[li - 1];
+  // b and a: the neighbourhoods of (r, c) in the layers below and above.
+  void interpolate(int li, int r, int c, const Neighbourhood& b, const Neighbourhood& a,
+                   std::vector<cv::KeyPoint>& out) const {
     const ResponseLayer& m = ws_.layers[li];
-    const ResponseLayer& a = ws_.layers[li + 1];
+    const ResponseLayer& above = ws_.layers[li + 1];
     const double v = m.at(r, c);
     const cv::Vec3d grad((m.at(r, c + 1) - m.at(r, c - 1)) / 2.0,
-                         (m.at(r + 1, c) - m.at(r - 1, c)) / 2.0, (a.at(r, c) - b.at(r, c)) / 2.0);
+                         (m.at(r + 1, c) - m.at(r - 1, c)) / 2.0, (a.at(0, 0) - b.at(0, 0)) / 2.0);
     const double dxx = m.at(r, c + 1) + m.at(r, c - 1) - 2.0 * v;
     const double dyy = m.at(r + 1, c) + m.at(r - 1, c) - 2.0 * v;
-    const double dss = a.at(r, c) + b.at(r, c) - 2.0 * v;
+    const double dss = a.at(0, 0) + b.at(0, 0) - 2.0 * v;
     const double dxy =
         (m.at(r + 1, c + 1) - m.at(r + 1, c - 1) - m.at(r - 1, c + 1) + m.at(r - 1, c - 1)) / 4.0;
-    const double dxs = (a.at(r, c + 1) - a.at(r, c - 1) - b.at(r, c + 1) + b.at(r, c - 1)) / 4.0;
-    const double dys = (a.at(r + 1, c) - a.at(r - 1, c) - b.at(r + 1, c) + b.at(r - 1, c)) / 4.0;
+    const double dxs = (a.at(0, 1) - a.at(0, -1) - b.at(0, 1) + b.at(0, -1)) / 4.0;
+    const double dys = (a.at(1, 0) - a.at(-1, 0) - b.at(1, 0) + b.at(-1, 0)) / 4.0;
     const cv::Matx33d hessian(dxx, dxy, dxs, dxy, dyy, dys, dxs, dys, dss);
     cv::Vec3d offset;
     if (!solve_3x3(hessian, -grad, &offset)) return;
@@ -1290,7 +1353,7 @@ class FastHessian {
     const float x = static_cast<float>((c + origin_.x / m.step + offset[0]) * m.step);
     const float y = static_cast<float>((r + origin_.y / m.step + offset[1]) * m.step);
     const float size =
-        static_cast<float>(m.filter_size + offset[2] * (a.filter_size - m.filter_size));
+        static_cast<float>(m.filter_size + offset[2] * (above.filter_size - m.filter_size));
     // The Laplacian's sign only at keypoints, not for every sample.
     const HessianFilter filter(ii_.stride, m.filter_size);
     float det = 0.f, trace = 0.f;
