@@ -958,24 +958,44 @@ __attribute__((target("avx2"), always_inline)) inline __m256 above_row3_avx2(__m
                        _mm256_cmp_ps(v, _mm256_loadu_ps(p + 1), _CMP_GT_OQ));
 }
 
+// Maximum of each sample of a row and its left and right neighbours, for columns [c0, c1] (at
+// least eight; the last vector overlaps the one before).
+__attribute__((target("avx2"))) void row_max3_avx2(const float* row, int c0, int c1, float* out) {
+  for (int x = c0; x <= c1;) {
+    const int start = std::min(x, c1 - 7);
+    const float* p = row + start;
+    _mm256_storeu_ps(out + start,
+                     _mm256_max_ps(_mm256_max_ps(_mm256_loadu_ps(p - 1), _mm256_loadu_ps(p)),
+                                   _mm256_loadu_ps(p + 1)));
+    x = start + 8;
+  }
+}
+
 // The columns in [c0, c1] (at least eight) of a row of a middle layer whose sample is above the
-// threshold and above its eight neighbours in the layer (rows of `cols` samples), in column
-// order; returns their number. The last vector overlaps the one before, its lanes already tested
-// masked off.
+// threshold and above its eight neighbours in the layer, in column order; returns their number.
+// `max_above` holds row_max3 of the row before; row_max3 of the row after goes to `max_below`,
+// for the next row's test. (Above the maximum of three is above each of them: responses are
+// finite.) The last vector overlaps the one before, its lanes already tested masked off.
 __attribute__((target("avx2"))) int same_layer_maxima_avx2(const float* row, int cols,
                                                            float threshold, int c0, int c1,
+                                                           const float* max_above, float* max_below,
                                                            int* columns) {
   const __m256 v_threshold = _mm256_set1_ps(threshold);
   int found = 0;
   for (int x = c0; x <= c1;) {
     const int start = std::min(x, c1 - 7);
     const float* p = row + start;
+    const float* q = p + cols;
+    const __m256 below = _mm256_max_ps(_mm256_max_ps(_mm256_loadu_ps(q - 1), _mm256_loadu_ps(q)),
+                                       _mm256_loadu_ps(q + 1));
+    _mm256_storeu_ps(max_below + start, below);
     const __m256 v = _mm256_loadu_ps(p);
     const __m256 keep = _mm256_and_ps(
         _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(v, v_threshold, _CMP_GT_OQ),
                                     _mm256_cmp_ps(v, _mm256_loadu_ps(p - 1), _CMP_GT_OQ)),
                       _mm256_cmp_ps(v, _mm256_loadu_ps(p + 1), _CMP_GT_OQ)),
-        _mm256_and_ps(above_row3_avx2(v, p - cols), above_row3_avx2(v, p + cols)));
+        _mm256_and_ps(_mm256_cmp_ps(v, _mm256_loadu_ps(max_above + start), _CMP_GT_OQ),
+                      _mm256_cmp_ps(v, below, _CMP_GT_OQ)));
     unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(keep)) & (0xffu << (x - start));
     while (mask != 0) {
       columns[found++] = start + __builtin_ctz(mask);
@@ -1244,10 +1264,13 @@ class FastHessian {
     const bool any_lazy = below.lazy || above.lazy;
     // Three rows of each of the layers around, and the candidate columns of one row.
     static_assert(sizeof(int) == sizeof(float));
-    if (scratch.size() < 7u * cols) scratch.resize(7u * cols);
+    // and three rows of three-sample maxima of the middle layer (rows r - 1, r, r + 1).
+    if (scratch.size() < 10u * cols) scratch.resize(10u * cols);
     float* const below_rows = scratch.data();
     float* const above_rows = scratch.data() + 3 * cols;
     int* const candidates = reinterpret_cast<int*>(scratch.data() + 6 * cols);
+    std::array<float*, 3> max3{scratch.data() + 7 * cols, scratch.data() + 8 * cols,
+                               scratch.data() + 9 * cols};
     const HessianFilter below_filter(ii_.stride, below.filter_size);
     const HessianFilter above_filter(ii_.stride, above.filter_size);
     for (int r = row_begin; r < row_end; ++r) {
@@ -1258,7 +1281,13 @@ class FastHessian {
         // The samples above the threshold and their own layer's eight neighbours, eight at a
         // time (about one in sixty), then the other two layers for each of those: a lazy layer's
         // 3x3 computed for it alone.
-        const int n = same_layer_maxima_avx2(row, cols, threshold, c0, c1, candidates);
+        if (r == row_begin) {
+          row_max3_avx2(row - cols, c0, c1, max3[0]);
+          row_max3_avx2(row, c0, c1, max3[1]);
+        }
+        const int n =
+            same_layer_maxima_avx2(row, cols, threshold, c0, c1, max3[0], max3[2], candidates);
+        std::rotate(max3.begin(), max3.begin() + 1, max3.end());
         for (int k = 0; k < n; ++k) {
           const int cc = candidates[k];
           const float v = row[cc];
