@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -102,6 +103,64 @@ TEST(Surf, RepeatabilityOnGrafAtLeastComparableToSift) {
   EXPECT_GT(surf_rep, 0.35f);
   EXPECT_GE(surf_rep, 0.8f * sift_rep);
   EXPECT_GT(surf_corr, 50);
+}
+
+// Repeatability (cv::evaluateFeatureDetector: keypoints whose regions overlap by at least 60% after
+// mapping through the known homography) of our SURF and of OpenCV's SIFT between an image and its
+// transformed copy.
+struct Repeatability {
+  float surf = 0.f, sift = 0.f;
+  int surf_correspondences = 0;
+};
+
+Repeatability repeatability_under(const cv::Mat& image, const cv::Mat& transformed,
+                                  const cv::Mat& H) {
+  Repeatability out;
+  for (const bool ours : {true, false}) {
+    const cv::Ptr<cv::Feature2D> f =
+        ours ? cv::Ptr<cv::Feature2D>(Surf::create()) : cv::Ptr<cv::Feature2D>(cv::SIFT::create());
+    std::vector<cv::KeyPoint> k1, k2;
+    f->detect(image, k1);
+    f->detect(transformed, k2);
+    float rep = 0.f;
+    int correspondences = 0;
+    cv::evaluateFeatureDetector(image, transformed, H, &k1, &k2, rep, correspondences);
+    (ours ? out.surf : out.sift) = rep;
+    if (ours) out.surf_correspondences = correspondences;
+  }
+  return out;
+}
+
+// The floors: a 90 degree rotation maps the box filters' sampling grid onto itself and the filters
+// are symmetric under it, so nearly the same blobs come out (0.94 here); doubling the size moves
+// every blob one octave up, where the sampling step doubles too and interpolation between the
+// coarser samples loses a few (0.87 here). SIFT gives 0.93 and 0.84 on the same pairs; ours must
+// stay within 90% of it.
+TEST(Surf, RepeatabilityHoldsUnderRotationBy90DegreesAndScalingBy2) {
+  RELAY_REQUIRE_SAMPLE("box_in_scene.png");
+  const cv::Mat image = load_gray("box_in_scene.png");
+  cv::Mat rotated;
+  cv::rotate(image, rotated, cv::ROTATE_90_CLOCKWISE);
+  // (x, y) -> (rows - 1 - y, x)
+  const cv::Mat H_rot = (cv::Mat_<double>(3, 3) << 0, -1, image.rows - 1, 1, 0, 0, 0, 0, 1);
+  const Repeatability rot = repeatability_under(image, rotated, H_rot);
+  cv::Mat doubled;
+  cv::resize(image, doubled, cv::Size(), 2.0, 2.0, cv::INTER_CUBIC);
+  // Pixel centers: x' + 0.5 = 2 (x + 0.5).
+  const cv::Mat H_scale = (cv::Mat_<double>(3, 3) << 2, 0, 0.5, 0, 2, 0.5, 0, 0, 1);
+  const Repeatability scale = repeatability_under(image, doubled, H_scale);
+  RecordProperty("rotation_surf", std::to_string(rot.surf));
+  RecordProperty("rotation_sift", std::to_string(rot.sift));
+  RecordProperty("scale_surf", std::to_string(scale.surf));
+  RecordProperty("scale_sift", std::to_string(scale.sift));
+  std::printf("repeatability: rotation 90 SURF %.3f SIFT %.3f; scale 2 SURF %.3f SIFT %.3f\n",
+              rot.surf, rot.sift, scale.surf, scale.sift);
+  EXPECT_GT(rot.surf, 0.85f);
+  EXPECT_GE(rot.surf, 0.9f * rot.sift);
+  EXPECT_GT(rot.surf_correspondences, 100);
+  EXPECT_GT(scale.surf, 0.7f);
+  EXPECT_GE(scale.surf, 0.9f * scale.sift);
+  EXPECT_GT(scale.surf_correspondences, 50);
 }
 
 // Maps a point of the original image into the image rotated 90 degrees clockwise.
@@ -480,7 +539,12 @@ TEST(Surf, AWindowSearchWithACapKeepsItsStrongestKeypointsUnchanged) {
 // det(H) of the box-filter Hessian of side `size` centered on pixel (x, y), straight from the
 // definition (SurfParams::hessian_threshold: each lobe normalized by its own area), in the
 // operation order the detector documents for all of its kernels.
-float reference_det(const cv::Mat& integral, int x, int y, int size) {
+struct ReferenceHessian {
+  float det = 0.f;
+  float trace = 0.f;
+};
+
+ReferenceHessian reference_hessian(const cv::Mat& integral, int x, int y, int size) {
   const int lobe = size / 3;
   const int b = (size - 1) / 2;
   const auto box = [&](int dy, int dx, int rows, int cols) {
@@ -499,7 +563,11 @@ float reference_det(const cv::Mat& integral, int x, int y, int size) {
   const float dxx = static_cast<float>(xx) * inv_area;
   const float dyy = static_cast<float>(yy) * inv_area;
   const float dxy = static_cast<float>(xy) * inv_area_xy;
-  return dxx * dyy - 0.9f * 0.9f * dxy * dxy;
+  return {dxx * dyy - 0.9f * 0.9f * dxy * dxy, dxx + dyy};
+}
+
+float reference_det(const cv::Mat& integral, int x, int y, int size) {
+  return reference_hessian(integral, x, y, size).det;
 }
 
 // Every keypoint is a strict 3x3x3 maximum above the threshold of responses computed from the
@@ -547,6 +615,10 @@ TEST(Surf, KeypointsAreStrictMaximaOfTheDefinitionsResponsesInEveryOctave) {
               if (reference_det(integral, c * step, r * step, size_of(l)) != k.response) continue;
               found = true;
               EXPECT_GT(k.response, p.hessian_threshold);
+              // The Laplacian sign is the sign of the trace of the same Hessian.
+              const bool dark_blob =
+                  reference_hessian(integral, c * step, r * step, size_of(l)).trace > 0.f;
+              EXPECT_EQ(k.class_id, dark_blob ? 1 : 0) << "at " << k.pt;
               for (int dl = -1; dl <= 1; ++dl) {
                 for (int dr = -1; dr <= 1; ++dr) {
                   for (int dc = -1; dc <= 1; ++dc) {
