@@ -8,8 +8,10 @@ add_library(relay_perception
   src/detection.cpp
   src/detection_sink.cpp
   src/dynamic_obstacle_detector.cpp
+  src/fast_hessian.cpp
   src/feature_matching.cpp
   src/grasp_bin_selector.cpp
+  src/hessian_filter.cpp
   src/motion_detector.cpp
   src/overlay.cpp
   src/perception_bench.cpp
@@ -17,6 +19,8 @@ add_library(relay_perception
   src/perception_runner.cpp
   src/scene_synthesizer.cpp
   src/surf.cpp
+  src/surf_descriptor.cpp
+  src/surf_simd.cpp
   src/target_geometry.cpp
   src/target_observation.cpp
   src/target_recognizer.cpp

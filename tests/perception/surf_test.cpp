@@ -80,31 +80,6 @@ TEST(Surf, DescriptorsHaveUnitNorm) {
   }
 }
 
-TEST(Surf, RepeatabilityOnGrafAtLeastComparableToSift) {
-  RELAY_REQUIRE_SAMPLE("graf1.png");
-  RELAY_REQUIRE_SAMPLE("graf3.png");
-  RELAY_REQUIRE_SAMPLE("H1to3p.xml");
-  const cv::Mat g1 = load_gray("graf1.png");
-  const cv::Mat g3 = load_gray("graf3.png");
-  const cv::Mat H(test::load_graf_homography());
-  auto repeatability = [&](cv::Ptr<cv::Feature2D> f) {
-    std::vector<cv::KeyPoint> k1, k3;
-    f->detect(g1, k1);
-    f->detect(g3, k3);
-    float rep = 0.f;
-    int correspondences = 0;
-    cv::evaluateFeatureDetector(g1, g3, H, &k1, &k3, rep, correspondences);
-    return std::pair<float, int>(rep, correspondences);
-  };
-  const auto [surf_rep, surf_corr] = repeatability(Surf::create());
-  const auto [sift_rep, sift_corr] = repeatability(cv::SIFT::create());
-  RecordProperty("surf_repeatability", std::to_string(surf_rep));
-  RecordProperty("sift_repeatability", std::to_string(sift_rep));
-  EXPECT_GT(surf_rep, 0.35f);
-  EXPECT_GE(surf_rep, 0.8f * sift_rep);
-  EXPECT_GT(surf_corr, 50);
-}
-
 // Repeatability (cv::evaluateFeatureDetector: keypoints whose regions overlap by at least 60% after
 // mapping through the known homography) of our SURF and of OpenCV's SIFT between an image and its
 // transformed copy.
@@ -129,6 +104,19 @@ Repeatability repeatability_under(const cv::Mat& image, const cv::Mat& transform
     if (ours) out.surf_correspondences = correspondences;
   }
   return out;
+}
+
+TEST(Surf, RepeatabilityOnGrafAtLeastComparableToSift) {
+  RELAY_REQUIRE_SAMPLE("graf1.png");
+  RELAY_REQUIRE_SAMPLE("graf3.png");
+  RELAY_REQUIRE_SAMPLE("H1to3p.xml");
+  const Repeatability rep = repeatability_under(load_gray("graf1.png"), load_gray("graf3.png"),
+                                                cv::Mat(test::load_graf_homography()));
+  RecordProperty("surf_repeatability", std::to_string(rep.surf));
+  RecordProperty("sift_repeatability", std::to_string(rep.sift));
+  EXPECT_GT(rep.surf, 0.35f);
+  EXPECT_GE(rep.surf, 0.8f * rep.sift);
+  EXPECT_GT(rep.surf_correspondences, 50);
 }
 
 // The floors: a 90 degree rotation maps the box filters' sampling grid onto itself and the filters
