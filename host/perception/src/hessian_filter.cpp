@@ -100,6 +100,13 @@ __attribute__((target("avx2"))) int eval_row_avx2(const HessianFilter& f, const 
 // halves the loads per eight centers. Same operations in the same order, so the responses are
 // bit-identical to the generic kernel's.
 #define RELAY_SURF_AT(r, dx) load8_every<kStep>((r) + i + (dx))
+// The box between integral rows `top` and `bottom` and columns `left` and `right` (relative to the
+// centers): br - tr - bl + tl, as RELAY_SURF_BOX8.
+#define RELAY_SURF_FIXED_BOX(top, bottom, left, right)                                            \
+  _mm256_add_epi32(                                                                               \
+      _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(bottom, right), RELAY_SURF_AT(top, right)), \
+                       RELAY_SURF_AT(bottom, left)),                                              \
+      RELAY_SURF_AT(top, left))
 template <int kStep, int kLobe>
 __attribute__((target("avx2"))) int eval_row_avx2_fixed(const HessianFilter& f, const int* row,
                                                         int stride, int c, int c1, float* det) {
@@ -120,49 +127,21 @@ __attribute__((target("avx2"))) int eval_row_avx2_fixed(const HessianFilter& f, 
   const __m256 v_w2 = _mm256_set1_ps(kHessianDxyWeight * kHessianDxyWeight);
   for (; c + 8 <= c1 + 1; c += 8) {
     const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(c) * kStep;
-    // box(tl, tr, bl, br) = br - tr - bl + tl, as RELAY_SURF_BOX8.
-    const __m256i mid_x =
-        _mm256_add_epi32(_mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xx_bottom, -L / 2 + L),
-                                                           RELAY_SURF_AT(xx_top, -L / 2 + L)),
-                                          RELAY_SURF_AT(xx_bottom, -L / 2)),
-                         RELAY_SURF_AT(xx_top, -L / 2));
-    const __m256i mid_y = _mm256_add_epi32(
-        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(ym_bottom, L), RELAY_SURF_AT(ym_top, L)),
-                         RELAY_SURF_AT(ym_bottom, -L + 1)),
-        RELAY_SURF_AT(ym_top, -L + 1));
-    const __m256i all_x = _mm256_add_epi32(
-        _mm256_sub_epi32(
-            _mm256_sub_epi32(RELAY_SURF_AT(xx_bottom, B + 1), RELAY_SURF_AT(xx_top, B + 1)),
-            RELAY_SURF_AT(xx_bottom, -B)),
-        RELAY_SURF_AT(xx_top, -B));
-    const __m256i all_y = _mm256_add_epi32(
-        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(yy_bottom, L), RELAY_SURF_AT(yy_top, L)),
-                         RELAY_SURF_AT(yy_bottom, -L + 1)),
-        RELAY_SURF_AT(yy_top, -L + 1));
-    const __m256i xy_a = _mm256_add_epi32(
-        _mm256_sub_epi32(
-            _mm256_sub_epi32(RELAY_SURF_AT(xy_mid0, L + 1), RELAY_SURF_AT(xy_top, L + 1)),
-            RELAY_SURF_AT(xy_mid0, 1)),
-        RELAY_SURF_AT(xy_top, 1));
-    const __m256i xy_b = _mm256_add_epi32(
-        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xy_bottom, 0), RELAY_SURF_AT(xy_mid1, 0)),
-                         RELAY_SURF_AT(xy_bottom, -L)),
-        RELAY_SURF_AT(xy_mid1, -L));
-    const __m256i xy_c = _mm256_add_epi32(
-        _mm256_sub_epi32(_mm256_sub_epi32(RELAY_SURF_AT(xy_mid0, 0), RELAY_SURF_AT(xy_top, 0)),
-                         RELAY_SURF_AT(xy_mid0, -L)),
-        RELAY_SURF_AT(xy_top, -L));
-    const __m256i xy_d = _mm256_add_epi32(
-        _mm256_sub_epi32(
-            _mm256_sub_epi32(RELAY_SURF_AT(xy_bottom, L + 1), RELAY_SURF_AT(xy_mid1, L + 1)),
-            RELAY_SURF_AT(xy_bottom, 1)),
-        RELAY_SURF_AT(xy_mid1, 1));
+    const __m256i mid_x = RELAY_SURF_FIXED_BOX(xx_top, xx_bottom, -L / 2, -L / 2 + L);
+    const __m256i mid_y = RELAY_SURF_FIXED_BOX(ym_top, ym_bottom, -L + 1, L);
+    const __m256i all_x = RELAY_SURF_FIXED_BOX(xx_top, xx_bottom, -B, B + 1);
+    const __m256i all_y = RELAY_SURF_FIXED_BOX(yy_top, yy_bottom, -L + 1, L);
+    const __m256i xy_a = RELAY_SURF_FIXED_BOX(xy_top, xy_mid0, 1, L + 1);
+    const __m256i xy_b = RELAY_SURF_FIXED_BOX(xy_mid1, xy_bottom, -L, 0);
+    const __m256i xy_c = RELAY_SURF_FIXED_BOX(xy_top, xy_mid0, -L, 0);
+    const __m256i xy_d = RELAY_SURF_FIXED_BOX(xy_mid1, xy_bottom, 1, L + 1);
     const __m256i xy = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_add_epi32(xy_a, xy_b), xy_c), xy_d);
     _mm256_storeu_ps(det + c, unpermute_avx2<kStep>(hessian_det8_avx2(all_x, mid_x, all_y, mid_y,
                                                                       xy, v_inv, v_inv_xy, v_w2)));
   }
   return c;
 }
+#undef RELAY_SURF_FIXED_BOX
 #undef RELAY_SURF_AT
 
 using RowKernel = int (*)(const HessianFilter&, const int*, int, int, int, float*);
