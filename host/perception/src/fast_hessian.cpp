@@ -150,10 +150,10 @@ class FastHessian {
 
   // The outer layers of the first octave (filters 9 and 27 by default) are read only by the
   // extremum test of the middle layer next to them (27 is computed again at step 2 for the coarser
-  // octaves). Roughly one sample in sixty passes the threshold and its own layer's 3x3 test, so
+  // octaves). About one sample in 170 passes the threshold and its own layer's 3x3 test, so
   // their responses are computed only around those, with the same kernels: half of the finest
-  // octave's work, and the same keypoints. Only with the AVX2 kernels: the portable extremum test
-  // computes every layer.
+  // octave's work, and the same keypoints. Only with the AVX2 kernels; without them every layer
+  // is computed in full.
   bool lazy_layer(int octave, int interval) const {
     return octave == 0 && (interval == 0 || interval == params_.intervals - 1) && have_avx2();
   }
@@ -328,9 +328,9 @@ class FastHessian {
     c0 = std::max(above.first_col + 1, c0);
     c1 = std::min(above.last_col - 1, c1);
     const bool any_lazy = below.lazy || above.lazy;
-    // Three rows of each of the layers around, and the candidate columns of one row.
+    // Scratch rows: three of each lazy layer around, the candidate columns of one row, and the
+    // three-sample maxima of the middle layer's rows r - 1, r and r + 1.
     static_assert(sizeof(int) == sizeof(float));
-    // and three rows of three-sample maxima of the middle layer (rows r - 1, r, r + 1).
     if (scratch.size() < 10u * cols) scratch.resize(10u * cols);
     float* const below_rows = scratch.data();
     float* const above_rows = scratch.data() + 3 * cols;
@@ -345,8 +345,8 @@ class FastHessian {
 #ifdef RELAY_SURF_AVX2
       if (have_avx2() && c1 + 1 - c0 >= 8) {
         // The samples above the threshold and their own layer's eight neighbours, eight at a
-        // time (about one in sixty), then the other two layers for each of those: a lazy layer's
-        // 3x3 computed for it alone.
+        // time (about one in 170 on the bench's scene), then the other two layers for each of
+        // those: a lazy layer's 3x3 computed for it alone.
         if (r == row_begin) {
           row_max3_avx2(row - cols, c0, c1, max3[0]);
           row_max3_avx2(row, c0, c1, max3[1]);

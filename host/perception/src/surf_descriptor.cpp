@@ -175,8 +175,8 @@ const OrientationGrid& orientation_grid() {
 }
 
 #ifdef RELAY_SURF_AVX2
-// The weighted responses of every orientation sample (and of the padding) of a keypoint whose
-// samples all lie inside the integral image, as the scalar loop computes them.
+// The weighted responses of every orientation sample (and of the padding) of a keypoint, eight at
+// a time, as the scalar loop computes them (see haar8_at_avx2 for kChecked).
 template <bool kChecked>
 __attribute__((target("avx2"))) void orientation_responses_avx2(const IntegralImage& ii, int ix,
                                                                 int iy, float fx, float fy, float s,
@@ -301,8 +301,8 @@ const DescriptorWeights& descriptor_weights() {
 }
 
 #ifdef RELAY_SURF_AVX2
-// The descriptor's 24 x 24 samples of a keypoint whose window lies inside the integral image, as
-// the scalar loop in describe() computes them, eight at a time along each row.
+// The descriptor's 24 x 24 samples of a keypoint, as the scalar loop in describe_at() computes
+// them, eight at a time along each row (see haar8_at_avx2 for kChecked).
 template <bool kChecked>
 __attribute__((target("avx2"))) void descriptor_samples_avx2(const IntegralImage& ii, int ix,
                                                              int iy, int h, const float* x0,
