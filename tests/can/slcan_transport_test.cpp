@@ -154,6 +154,12 @@ class SlcanTransportTest : public ::testing::Test {
     return f;
   }
 
+  // One frame to each of the four wheel drives' RPDO 1 (0x201-0x204), as a command sends them.
+  static std::vector<CanFrame> four_wheels(std::uint8_t first_byte) {
+    return {frame(0x201, first_byte), frame(0x202, first_byte), frame(0x203, first_byte),
+            frame(0x204, first_byte)};
+  }
+
   static std::string line_of(const CanFrame& f) {
     std::string line = slcan::encode_frame(f);
     line.pop_back();
@@ -259,8 +265,7 @@ TEST_F(SlcanTransportTest, ABatchIsWrittenWithinTheCallNotOneLinePerLoopTurn) {
   ScriptedAdapter adapter;
   SlcanTransport transport(io_, adapter.device());
   open(transport);
-  const std::vector<CanFrame> targets = {frame(0x201, 0x0F), frame(0x202, 0x0F), frame(0x203, 0x0F),
-                                         frame(0x204, 0x0F)};
+  const std::vector<CanFrame> targets = four_wheels(0x0F);
   transport.send(std::span<const CanFrame>(targets));
   // No handler has run: a write per frame would have put out only the first line by now.
   const auto limit = std::chrono::steady_clock::now() + 10s;
@@ -334,8 +339,7 @@ TEST_F(SlcanTransportTest, CloseStillSendsTheQueuedFramesBeforeClosingTheChannel
   ScriptedAdapter adapter;
   SlcanTransport transport(io_, adapter.device());
   open(transport);
-  const std::vector<CanFrame> sent = {frame(0x201, 0x00), frame(0x202, 0x00), frame(0x203, 0x00),
-                                      frame(0x204, 0x00)};
+  const std::vector<CanFrame> sent = four_wheels(0x00);
   for (const auto& f : sent) transport.send(f);
   transport.close();
   const auto limit = std::chrono::steady_clock::now() + 10s;
