@@ -4,7 +4,6 @@
 // determinants over octaves and intervals, 3x3x3 non-maximum suppression and quadratic
 // interpolation of position and scale.
 #include <opencv2/core.hpp>
-#include <opencv2/features2d.hpp>
 #include <vector>
 
 #include "relay/perception/surf.hpp"

@@ -16,7 +16,6 @@
 namespace relay::perception {
 namespace {
 
-using detail::ceil_div;
 using detail::filter_size;
 using detail::floor_div;
 using detail::footprint_radius;

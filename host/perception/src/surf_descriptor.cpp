@@ -3,7 +3,6 @@
 #include <array>
 #include <cmath>
 #include <opencv2/core/hal/intrin.hpp>
-#include <vector>
 
 #include "surf_simd.hpp"
 
