@@ -4,6 +4,7 @@ target_include_directories(relay_test_loopback INTERFACE ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(relay_test_loopback INTERFACE relay::can Boost::headers)
 
 add_subdirectory(db)
+add_subdirectory(signing)
 add_subdirectory(can)
 add_subdirectory(vm)
 add_subdirectory(lower)

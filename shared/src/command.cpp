@@ -1,6 +1,16 @@
 #include "relay/shared/command.hpp"
 
+#include <limits>
+
 namespace relay {
+
+Command as_stored(Command command) {
+  if (command.kind != kCommandKindTwist) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    command.twist = {nan, nan, nan};
+  }
+  return command;
+}
 
 std::string_view to_string(AckStatus status) {
   switch (status) {

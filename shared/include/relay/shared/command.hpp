@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "relay/shared/movement_mode.hpp"
 
@@ -32,7 +33,16 @@ struct Command {
   std::optional<double> speed_mps;  // magnitude for mode commands
   Twist twist;                      // for twist commands
   std::string rule;                 // which host rule produced the command
+  // Ed25519 signature by the host (or an operator) over every field above and the key id
+  // (relay::signing::canonical_command_bytes); empty key_id and signature: unsigned.
+  std::string key_id;
+  std::vector<std::uint8_t> signature;
 };
+
+// The command as the database will hold it: the twist columns are NULL unless kind is twist, and
+// the robot reads NULL as NaN. Host and operators sign and store this form, so the robot verifies
+// exactly what it reads.
+Command as_stored(Command command);
 
 inline constexpr std::string_view kCommandKindMode = "mode";
 inline constexpr std::string_view kCommandKindTwist = "twist";
