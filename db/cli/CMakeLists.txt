@@ -1,5 +1,6 @@
-# relay-db: migrations, named history queries, the write benchmark and the latency benchmark
-# (which runs relay-lower and relay-sim-drive as processes, never links them).
+# relay-db: migrations, logins, operator commands, named history queries, the write benchmark
+# and the latency benchmark (which runs relay-lower and relay-sim-drive as processes, never links
+# them).
 add_library(relay_db_cli
   src/table_printer.cpp
   src/named_queries.cpp
@@ -7,16 +8,23 @@ add_library(relay_db_cli
   src/write_methods.cpp
   src/migrate_command.cpp
   src/query_command.cpp
+  src/login_names.cpp
+  src/add_login_command.cpp
+  src/command_issue.cpp
+  src/operator_command.cpp
   src/bench_writes_command.cpp
   src/can_frame_log.cpp
   src/latency_probe.cpp
   src/notify_round.cpp
+  src/robot_rig.cpp
+  src/bench_backlog.cpp
   src/bench_latency_command.cpp
 )
 add_library(relay::db_cli ALIAS relay_db_cli)
 target_include_directories(relay_db_cli PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(relay_db_cli PUBLIC relay::db relay::cli PRIVATE relay::report spdlog::spdlog)
+target_link_libraries(relay_db_cli PUBLIC relay::db relay::cli relay::signing
+  PRIVATE relay::report spdlog::spdlog)
 
 add_executable(relay-db relay_db_main.cpp)
 target_link_libraries(relay-db PRIVATE relay::db_cli relay::cli)

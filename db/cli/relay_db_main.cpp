@@ -9,10 +9,13 @@ constexpr const char* kUsage =
     "usage: relay-db COMMAND [options]\n"
     "  migrate           apply schema/NNN_*.sql migrations (--status lists them)\n"
     "  query NAME        run a named history query (query --list)\n"
+    "  command VERB      stop or fault-reset a robot (--robot N), signed with --key FILE\n"
+    "  add-login KIND NAME  provision a host, robot, analyst or operator login (as the owner)\n"
     "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
     "  bench latency     commit-to-CAN latency through relay-lower, NOTIFY vs polling\n"
-    "every command takes --db DSN (else $RELAY_DB, else the embedded cluster), --log-level, "
-    "--help\n";
+    "every command takes --db DSN (else $RELAY_DB, else the embedded cluster's login for it: "
+    "owner for migrate and add-login, analyst for query, operator for command, host for the "
+    "benchmarks), --log-level, --help\n";
 
 int dispatch(const std::vector<std::string>& args) {
   using namespace relay;
@@ -25,6 +28,8 @@ int dispatch(const std::vector<std::string>& args) {
   }
   if (command == "migrate") return dbcli::migrate_command(rest);
   if (command == "query") return dbcli::query_command(rest);
+  if (command == "command") return dbcli::operator_command(rest);
+  if (command == "add-login") return dbcli::add_login_command(rest);
   if (command == "bench") {
     const std::vector<std::string> flags =
         rest.empty() ? rest : std::vector<std::string>(rest.begin() + 1, rest.end());

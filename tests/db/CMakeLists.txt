@@ -1,6 +1,6 @@
 # Database tests: each runs against a real PostgreSQL server (the embedded cluster that the test
 # command starts), in a database of its own that is dropped afterwards.
-add_library(relay_test_database STATIC test_database.cpp process.cpp)
+add_library(relay_test_database STATIC test_database.cpp test_login.cpp process.cpp)
 target_include_directories(relay_test_database PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relay_test_database PUBLIC relay::db GTest::gtest)
 target_compile_definitions(relay_test_database PUBLIC
@@ -14,8 +14,11 @@ add_executable(db_tests
   roles_test.cpp
   schema_test.cpp
   relay_db_cli_test.cpp
+  command_safety_test.cpp
+  operator_command_test.cpp
 )
-target_link_libraries(db_tests PRIVATE relay_test_database relay::db GTest::gtest_main)
+target_link_libraries(db_tests PRIVATE relay_test_database relay::db relay::signing
+  GTest::gtest_main)
 target_compile_definitions(db_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay-db>")
 
 # The latency benchmark's frame-log reading and matching, without processes or a database.

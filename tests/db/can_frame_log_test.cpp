@@ -93,5 +93,29 @@ TEST(TargetBursts, ABurstEndsWhereANodeComesAgainNotAtATimeGap) {
   EXPECT_EQ(bursts[1].first_us, 1002);
 }
 
+// The backlog benchmark: a stop reaches the bus when every drive has had a zero target after
+// its commit, and nothing may drive the wheels after that.
+TEST(StopOnBus, AllDrivesZeroAfterTheCommitAndNothingNonzeroAfterIt) {
+  const std::vector<LoggedFrame> frames = {
+      rpdo1(100, 1, 0),   rpdo1(101, 2, 0),      // zeros before the commit do not count
+      rpdo1(200, 1, 900), rpdo1(201, 2, 900),    // the newest of the backlog, before the stop
+      rpdo1(300, 1, 0),   {305, 0x77F, {0x05}},  //
+      rpdo1(310, 2, 0),                          // the stop has reached both drives here
+      rpdo1(400, 1, 0),   rpdo1(401, 2, 0),      // its lease running out: zeros again
+  };
+  StopOnBus bus = stop_on_bus(frames, 150, 1000);
+  ASSERT_TRUE(bus.all_zero_us.has_value());
+  EXPECT_EQ(*bus.all_zero_us, 310);
+  EXPECT_EQ(bus.nonzero_after, 0u);
+
+  std::vector<LoggedFrame> overridden = frames;
+  overridden.push_back(rpdo1(500, 1, 900));   // an older command driving again: unsafe
+  overridden.push_back(rpdo1(1500, 1, 900));  // the next round's, after `until`
+  EXPECT_EQ(stop_on_bus(overridden, 150, 1000).nonzero_after, 1u);
+
+  EXPECT_FALSE(stop_on_bus(frames, 402, 1000).all_zero_us.has_value());
+  EXPECT_FALSE(stop_on_bus({}, 0, 1000).all_zero_us.has_value());
+}
+
 }  // namespace
 }  // namespace relay::dbcli

@@ -5,6 +5,7 @@
 
 #include "process.hpp"
 #include "test_database.hpp"
+#include "test_login.hpp"
 
 namespace relay {
 namespace {
@@ -25,16 +26,38 @@ int line_count(const std::string& s) {
 
 TEST(RelayDbCli, RejectsUnknownFlagsAndBadValuesWithOneLineAndExit2) {
   for (const std::string& args :
-       {std::string("migrate --frobnicate"), std::string("query --nope"),
-        std::string("query no-such-query"), std::string("bench writes --transmissions 0"),
+       {std::string("migrate --frobnicate"),
+        std::string("query --nope"),
+        std::string("query no-such-query"),
+        std::string("bench writes --transmissions 0"),
         std::string("bench writes --transmissions many"),
-        std::string("bench writes --methods bogus"), std::string("bench writes --psql maybe"),
+        std::string("bench writes --methods bogus"),
+        std::string("bench writes --psql maybe"),
         std::string("bench writes --transmissions 2 --paper1-transmissions 3"),
-        std::string("bench reads"), std::string("query command-latency --format xml"),
-        std::string("bench latency --count 0"), std::string("bench latency --count lots"),
-        std::string("bench latency --modes warp"), std::string("bench latency --robot-id 0"),
-        std::string("bench latency --frobnicate"), std::string("migrate --log-level loud"),
-        std::string("query command-latency --robot seven"), std::string("nonsense"),
+        std::string("bench reads"),
+        std::string("query command-latency --format xml"),
+        std::string("bench latency --count 0"),
+        std::string("bench latency --count lots"),
+        std::string("bench latency --modes warp"),
+        std::string("bench latency --robot-id 0"),
+        std::string("bench latency --frobnicate"),
+        std::string("migrate --log-level loud"),
+        std::string("query command-latency --robot seven"),
+        std::string("nonsense"),
+        std::string("command"),
+        std::string("command jump --robot 1"),
+        std::string("command stop"),
+        std::string("command stop --robot 1 --lifetime-ms 20000"),
+        std::string("command stop --robot 1 --key /nonexistent/ops.secret"),
+        std::string("add-login"),
+        std::string("add-login root x1"),
+        std::string("add-login robot robot7"),
+        std::string("add-login analyst Bad-Name"),
+        std::string("add-login analyst 7up"),
+        std::string("add-login analyst a1 --robot 3"),
+        std::string("add-login host h1 --connection-limit 0"),
+        std::string("bench latency --backlog 0"),
+        std::string("bench latency --backlog 10 --modes poll"),
         std::string("")}) {
     const auto r = relay_db(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
@@ -80,14 +103,16 @@ TEST(RelayDbCli, MigrateRefusesTamperedHistoryWithExit3) {
   EXPECT_NE(r.output.find("001_core.sql"), std::string::npos) << r.output;
 }
 
+// As a host login: the benchmark needs no owner (its tables are migration 007's).
 TEST(RelayDbCli, BenchWritesStoresEveryRowAndWritesCsvAndPng) {
   testing::TestDatabase database;
+  testing::TestLogin host(database, "host");
   const auto out =
       std::filesystem::temp_directory_path() / ("relay_bench_" + testing::unique_suffix());
   const auto r = relay_db(
       "bench writes --transmissions 2 --paper1-transmissions 1 --rows 60 --methods all "
       "--record-robot 5 --out " +
-      quoted(out.string()) + " --db " + quoted(database.dsn()));
+      quoted(out.string()) + " --db " + quoted(host.dsn()));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("synchronous_commit="), std::string::npos);
   for (const char* method : {"paper1", "paper2", "copy", "pipeline", "array-row", "psql-copy"}) {
@@ -110,6 +135,68 @@ TEST(RelayDbCli, BenchWritesStoresEveryRowAndWritesCsvAndPng) {
             "2");
   EXPECT_EQ(conn.exec("SELECT count(*) FROM relay_bench.laser_points").int64(0, 0), 0);
   std::filesystem::remove_all(out);
+}
+
+TEST(RelayDbCli, AddLoginProvisionsAsTheOwnerAndSaysWhatItMade) {
+  testing::TestDatabase database;
+  const std::string name = "robot_" + testing::unique_suffix();
+  auto r = relay_db("add-login robot " + name + " --robot 7 --connection-limit 3 --db " +
+                    quoted(database.dsn()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("robot login " + name +
+                          " in relay_executor for robot 7, connection "
+                          "limit 3"),
+            std::string::npos)
+      << r.output;
+  db::Connection owner = database.connect();
+  EXPECT_EQ(owner
+                .exec("SELECT r.rolconnlimit || ' ' || l.robot_id FROM pg_roles r JOIN "
+                      "robot_logins l ON l.role_name = r.rolname WHERE r.rolname = $1",
+                      db::Params().add(name))
+                .text(0, 0),
+            "3 7");
+  // Re-running updates the login; a login that is not the owner may not provision.
+  r = relay_db("add-login robot " + name + " --robot 7 --db " + quoted(database.dsn()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("connection limit 4"), std::string::npos) << r.output;
+  {
+    testing::TestLogin analyst(database, "analyst");
+    r = relay_db("add-login host h_" + testing::unique_suffix() + " --db " + quoted(analyst.dsn()));
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("permission denied"), std::string::npos) << r.output;
+  }
+  owner.exec("DROP OWNED BY " + name);
+  owner.exec("DROP ROLE " + name);
+}
+
+// Issue 10, defect 2: rows no writer can store any more (the CHECK constraints of 006 dropped
+// first, as in a tampered or older database) must not break the history query.
+TEST(RelayDbCli, CommandLatencyAnswersOnRowsWithInfiniteTimes) {
+  testing::TestDatabase database;
+  db::Connection owner = database.connect();
+  owner.exec(
+      "ALTER TABLE commands DROP CONSTRAINT commands_times_finite, DROP CONSTRAINT "
+      "commands_lease_positive, DROP CONSTRAINT commands_lease_bounded, DROP CONSTRAINT "
+      "commands_times_plausible");
+  owner.exec("ALTER TABLE command_acks DISABLE TRIGGER command_acks_stamp");
+  owner.exec(
+      "INSERT INTO commands (robot_id, seq, issued_at, expires_at, kind, mode) VALUES "
+      "(3, 1, '-infinity', 'infinity', 'mode', 'forward'), "
+      "(3, 2, '4713-01-01 BC', '294000-01-01', 'mode', 'forward'), "
+      "(3, 3, now(), 'infinity', 'mode', 'forward'), "
+      "(3, 4, 'infinity', '-infinity', 'mode', 'forward')");
+  owner.exec(
+      "INSERT INTO command_acks VALUES (3, 1, 'rejected', 'times', 'infinity', NULL), "
+      "(3, 2, 'rejected', 'times', now(), '-infinity'), "
+      "(3, 3, 'rejected', 'times', '294000-01-01', '4713-01-01 BC')");
+  testing::TestLogin analyst(database, "analyst");
+  for (const std::string& format : {std::string("csv"), std::string("table")}) {
+    const auto r = relay_db("query command-latency --robot 3 --format " + format + " --db " +
+                            quoted(analyst.dsn()));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("Infinity"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(" BC"), std::string::npos) << r.output;  // seq 2 issued 4713 BC
+  }
 }
 
 }  // namespace

@@ -18,32 +18,39 @@ TEST(Schema, CommandSeqMustIncreasePerRobot) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
   const std::string insert =
-      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode) VALUES ($1, $2, now(), "
-      "'mode', 'stop')";
+      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode) VALUES ($1, $2, "
+      "now() + interval '1 s', 'mode', 'stop')";
   conn.exec(insert, db::Params().add(1).add(std::int64_t{5}));
   conn.exec(insert, db::Params().add(2).add(std::int64_t{1}));  // other robots count on their own
-  expect_sqlstate(
-      conn, "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 5, now(), 'mode')",
-      "23505");
-  expect_sqlstate(
-      conn, "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 3, now(), 'mode')",
-      "23505");
-  expect_sqlstate(
-      conn, "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (3, 0, now(), 'mode')",
-      "23514");
+  expect_sqlstate(conn,
+                  "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 5, now() + "
+                  "interval '1 s', 'mode')",
+                  "23505");
+  expect_sqlstate(conn,
+                  "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 3, now() + "
+                  "interval '1 s', 'mode')",
+                  "23505");
+  expect_sqlstate(conn,
+                  "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (3, 0, now() + "
+                  "interval '1 s', 'mode')",
+                  "23514");
   conn.exec(insert, db::Params().add(1).add(std::int64_t{6}));
 }
 
 TEST(Schema, EachCommandGetsExactlyOneAckWithAKnownStatus) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
-  conn.exec("INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 1, now(), 'mode')");
+  conn.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 1, now() + interval '1 "
+      "s', 'mode')");
   conn.exec("INSERT INTO command_acks VALUES (1, 1, 'executed', '', now(), now())");
   expect_sqlstate(conn, "INSERT INTO command_acks VALUES (1, 1, 'rejected', 'again', now(), NULL)",
                   "23505");
   expect_sqlstate(conn, "INSERT INTO command_acks VALUES (1, 2, 'executed', '', now(), now())",
                   "23503");
-  conn.exec("INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 2, now(), 'mode')");
+  conn.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind) VALUES (1, 2, now() + interval '1 "
+      "s', 'mode')");
   expect_sqlstate(conn, "INSERT INTO command_acks VALUES (1, 2, 'lost', '', now(), now())",
                   "23514");
 }
@@ -94,13 +101,19 @@ TEST(HistoryQueries, NearestObstaclePerSecondAndScanClosestTo) {
 TEST(HistoryQueries, CommandLatencyJoinsAcks) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  // Acks must be timed near the database clock, so the history is a minute old, not a date.
+  const std::string t0(
+      conn.exec("SELECT date_trunc('second', now() - interval '1 minute')::text").text(0, 0));
   conn.exec(
       "INSERT INTO commands (robot_id, seq, issued_at, expires_at, kind, mode) VALUES "
-      "(1, 1, '2026-05-01 10:00:00+00', '2026-05-01 10:00:01+00', 'mode', 'forward'), "
-      "(1, 2, '2026-05-01 10:00:00.5+00', '2026-05-01 10:00:01+00', 'mode', 'stop')");
+      "(1, 1, $1::timestamptz, $1::timestamptz + interval '1 s', 'mode', 'forward'), "
+      "(1, 2, $1::timestamptz + interval '0.5 s', $1::timestamptz + interval '1 s', 'mode', "
+      "'stop')",
+      db::Params().add(t0));
   conn.exec(
-      "INSERT INTO command_acks VALUES "
-      "(1, 1, 'executed', '', '2026-05-01 10:00:00.004+00', '2026-05-01 10:00:00.006+00')");
+      "INSERT INTO command_acks VALUES (1, 1, 'executed', '', $1::timestamptz + interval '4 ms', "
+      "$1::timestamptz + interval '6 ms')",
+      db::Params().add(t0));
   db::Result r = conn.exec(
       "SELECT seq, status, receive_latency_ms, execute_latency_ms FROM command_latency "
       "ORDER BY seq");

@@ -1,7 +1,9 @@
-// relay-db bench latency: commit-to-CAN latency of the whole robot side. The benchmark commits
-// command rows as the host would, relay-lower (started here) picks them up by NOTIFY or by its
-// 100 ms poll, and relay-sim-drive (started here, the USB-CAN adapter on a pseudo-terminal)
-// stamps each CAN frame as it arrives. Beside it, the bare libpq round that is the floor.
+// relay-db bench latency: commit-to-CAN latency of the whole robot side. The benchmark issues
+// signed command rows as the host does, as a host login, relay-lower (started here, as the
+// robot's login, trusting the benchmark's key) picks them up by NOTIFY or by its 100 ms poll,
+// and relay-sim-drive (started here, the USB-CAN adapter on a pseudo-terminal) stamps each CAN
+// frame as it arrives. Beside it, the bare libpq round that is the floor; with --backlog, a stop
+// behind a backlog (bench_backlog.cpp).
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -10,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -22,14 +25,18 @@
 #include "relay/cli/cli.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/dsn.hpp"
+#include "relay/dbcli/bench_backlog.hpp"
 #include "relay/dbcli/can_frame_log.hpp"
 #include "relay/dbcli/commands.hpp"
 #include "relay/dbcli/latency_probe.hpp"
+#include "relay/dbcli/login_names.hpp"
 #include "relay/dbcli/notify_round.hpp"
+#include "relay/dbcli/robot_rig.hpp"
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
 #include "relay/report/histogram.hpp"
 #include "relay/shared/summary_stats.hpp"
+#include "relay/signing/key_files.hpp"
 
 namespace relay::dbcli {
 
@@ -38,7 +45,7 @@ namespace {
 namespace fs = std::filesystem;
 using std::chrono::milliseconds;
 
-constexpr milliseconds kStartLimit{15000};
+constexpr int kBacklogRounds = 5;
 constexpr milliseconds kAckLimit{3000};
 constexpr milliseconds kProbeTtl{2000};
 constexpr milliseconds kFirstAckLook{5};
@@ -104,48 +111,42 @@ std::optional<std::string> ack_status(db::Connection& conn, std::int32_t robot, 
   return std::string(r.text(0, 0));
 }
 
+// The logins and the key the benchmark runs with.
+struct BenchSetup {
+  std::string writer_dsn;                              // a host login
+  std::function<std::string(std::int32_t)> robot_dsn;  // each robot id's own login
+  std::optional<signing::CommandSigner> signer;
+  fs::path public_key;
+  fs::path lower_bin, sim_bin;
+};
+
 // One mode against a freshly started relay-lower and simulator: commands one at a time, each
 // after the previous one's ack and a random pause, so commits fall at every phase of the poll.
 // With `bare_ms`, a bare NOTIFY round goes before every command, so the floor is measured under
 // the same load: relay-lower and the simulated adapter running, a notification for another
 // robot waking relay-lower too, as it would with several robots on one database.
-ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int32_t robot,
-                       const fs::path& lower_bin, const fs::path& sim_bin, const fs::path& work,
-                       std::ostream& samples_csv, std::vector<double>* bare_ms) {
+ModeRun run_robot_mode(const BenchSetup& setup, bool notify, int count, std::int32_t robot,
+                       const fs::path& work, std::ostream& samples_csv,
+                       std::vector<double>* bare_ms) {
   // The server signals the listeners of a channel in the order their sessions started, and the
   // first one signalled is woken first: against one bare listener connected before it,
   // relay-lower's p50 came out 1.2-1.9x the bare one here, against one connected after it 1.1x.
   // So the bare rounds take turns on two listeners, one connected before relay-lower and one
   // after.
   std::optional<NotifyRound> bare_before;
-  if (bare_ms != nullptr) bare_before.emplace(dsn, robot + 1);
+  if (bare_ms != nullptr) {
+    bare_before.emplace(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer);
+  }
   const std::string mode = notify ? "notify" : "poll";
-  const fs::path pty = work / ("slcan-" + mode);
-  const fs::path frames_file = work / ("frames-" + mode + ".csv");
-  std::error_code ignored;
-  fs::remove(pty, ignored);
-  cli::ChildProcess sim({sim_bin.string(), "--pty", pty.string(), "--frame-log",
-                         frames_file.string(), "--log-level", "warn"},
-                        work / ("relay-sim-drive-" + mode + ".log"));
-  if (!sim.wait_for_output("SLCAN adapter on", kStartLimit)) {
-    throw std::runtime_error("relay-sim-drive did not start: " + db::one_line(sim.output()));
-  }
-  std::vector<std::string> lower_argv{
-      lower_bin.string(),   "--can", "slcan:" + pty.string(), "--db", dsn, "--robot-id",
-      std::to_string(robot)};
-  if (!notify) lower_argv.push_back("--no-notify");
-  cli::ChildProcess lower(lower_argv, work / ("relay-lower-" + mode + ".log"));
-  if (!lower.wait_for_output("drives enabled", kStartLimit) ||
-      !lower.wait_for_output("last handled seq", kStartLimit)) {
-    throw std::runtime_error("relay-lower did not come up (see " + lower.log_file().string() +
-                             "): " + db::one_line(lower.output()));
-  }
+  RobotRig rig({setup.lower_bin, setup.sim_bin, work, mode, robot, setup.robot_dsn(robot),
+                setup.public_key, notify});
 
   std::optional<NotifyRound> bare_after;
-  if (bare_ms != nullptr) bare_after.emplace(dsn, robot + 2);
-  db::Connection writer(dsn);
-  const std::int64_t first_seq = next_free_seq(writer, robot);
-  std::mt19937 random(static_cast<unsigned>(first_seq));
+  if (bare_ms != nullptr) {
+    bare_after.emplace(setup.writer_dsn, setup.robot_dsn(robot + 2), robot + 2, *setup.signer);
+  }
+  db::Connection writer(setup.writer_dsn);
+  std::mt19937 random(static_cast<unsigned>(last_stored_seq(writer, robot)));
   // Poll mode: a pause spread over one whole poll period; NOTIFY: a short one.
   std::uniform_int_distribution<int> pause_us(0, notify ? 10'000 : 100'000);
   std::vector<ProbeRecord> probes;
@@ -156,9 +157,10 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
       std::this_thread::sleep_for(kAckLookPeriod);
     }
     ProbeRecord p;
-    p.seq = first_seq + i;
     p.start_us = wall_clock_us();
-    p.commit_us = insert_probe_command(writer, robot, p.seq, i, kProbeTtl);
+    const ProbeCommit commit = issue_probe_command(writer, *setup.signer, robot, i, kProbeTtl);
+    p.seq = commit.seq;
+    p.commit_us = commit.commit_us;
     // The ack is looked for gently: a query every few hundred microseconds would compete with
     // relay-lower's own fetch for the server and these two cores, and be measured as latency.
     const auto deadline = std::chrono::steady_clock::now() + kAckLimit;
@@ -171,11 +173,11 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
     if (!status) {
       throw std::runtime_error(mode + ": no ack for seq " + std::to_string(p.seq) + " within " +
                                std::to_string(kAckLimit.count()) + " ms (see " +
-                               lower.log_file().string() + ")");
+                               rig.lower_log().string() + ")");
     }
     if (*status != "executed") {
       throw std::runtime_error(mode + ": seq " + std::to_string(p.seq) + " was acked " + *status +
-                               ", not executed (see " + lower.log_file().string() + ")");
+                               ", not executed (see " + rig.lower_log().string() + ")");
     }
     p.status = *status;
     probes.push_back(p);
@@ -183,12 +185,8 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
       spdlog::info("{}: {}/{} commands", mode, i + 1, count);
     }
   }
-  // relay-lower first, so its last frames reach a simulator that is still there.
-  if (const int rc = lower.terminate(); rc != 0) {
-    throw std::runtime_error("relay-lower exited " + std::to_string(rc) + " (see " +
-                             lower.log_file().string() + ")");
-  }
-  sim.terminate();
+  rig.stop();
+  const fs::path frames_file = rig.frame_log();
 
   // Each probe changes every wheel's target, and nothing else does until the shutdown's stop:
   // the i-th burst of new targets on the bus is the i-th command's.
@@ -209,7 +207,7 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   db::Result sent = writer.exec(
       "SELECT seq, (extract(epoch FROM executed_at) * 1000000)::bigint FROM command_acks "
       "WHERE robot_id = $1 AND seq BETWEEN $2 AND $3 ORDER BY seq",
-      db::Params().add(robot).add(first_seq).add(first_seq + count - 1));
+      db::Params().add(robot).add(probes.front().seq).add(probes.back().seq));
   std::map<std::int64_t, std::int64_t> sent_us;
   for (int i = 0; i < sent.rows(); ++i) sent_us[sent.int64(i, 0)] = sent.int64(i, 1);
   for (std::size_t i = 0; i < probes.size(); ++i) {
@@ -234,28 +232,65 @@ ModeRun run_robot_mode(const std::string& dsn, bool notify, int count, std::int3
   return run;
 }
 
+// Every login the run needs, tried before anything starts, so a missing one is one clear line.
+void check_logins(const BenchSetup& setup, const std::vector<std::int32_t>& robots) {
+  std::string ids;
+  for (const std::int32_t id : robots) ids += " " + std::to_string(id);
+  const std::string hint = " (provision the benchmark's logins: deploy/pg-local logins" + ids +
+                           ", or relay-db add-login robot relay_robot_ID_login --robot ID)";
+  try {
+    db::Connection writer(setup.writer_dsn);
+    for (const std::int32_t id : robots) db::Connection robot(setup.robot_dsn(id));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(db::one_line(e.what()) + hint);
+  }
+}
+
+// The benchmark's own signing key, made once in its output directory and kept across runs; the
+// relay-lower it starts trusts this key and no other.
+fs::path bench_key(const fs::path& dir, std::optional<signing::CommandSigner>& signer) {
+  const std::string id = "bench-latency";
+  const fs::path secret = dir / (id + ".secret");
+  if (!fs::exists(secret)) signing::write_key_pair(signing::generate_key_pair(id), dir);
+  signer.emplace(signing::load_signer(secret));
+  return dir / (id + ".pub");
+}
+
 }  // namespace
 
 int bench_latency_command(const std::vector<std::string>& args) {
   namespace po = cli::po;
   po::options_description options("relay-db bench latency [options]");
   options.add_options()("db", po::value<std::string>(),
-                        "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
-      "count", po::value<int>()->default_value(500), "commands per mode")(
+                        "libpq DSN of a host login (default: $RELAY_DB, then the embedded "
+                        "cluster's host login); the robots use relay_robot_<id>_login")(
+      "count", po::value<int>()->default_value(500),
+      "commands per mode (with --backlog: rounds, default 5)")(
       "modes", po::value<std::string>()->default_value("all"),
       "comma-separated: notify, poll, bare (bare libpq NOTIFY round; with notify, measured "
       "between its commands), or all")(
+      "backlog", po::value<int>(),
+      "instead of the modes: N pending signed forward rows committed at once, then a stop; "
+      "stop to the wheels and every row acked")(
       "robot-id", po::value<int>()->default_value(9000),
       "robot id of the probe commands; the bare rounds use the next two ids")(
       "out", po::value<std::string>()->default_value("out/bench-latency"),
-      "directory for the CSV, the PNGs and the daemons' logs")(
+      "directory for the CSV, the PNGs, the key pair and the daemons' logs")(
       "lower-bin", po::value<std::string>(), "relay-lower to run (default: found automatically)")(
       "sim-drive-bin", po::value<std::string>(),
       "relay-sim-drive to run (default: found automatically)");
   const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
   if (!parsed) return cli::kExitOk;
   const po::variables_map& vm = *parsed;
-  const int count = vm["count"].as<int>();
+  // 0: no backlog run (an optional here trips GCC's -Wmaybe-uninitialized).
+  const int backlog = vm.count("backlog") ? vm["backlog"].as<int>() : 0;
+  if (vm.count("backlog") && (backlog < 1 || backlog > 100000)) {
+    throw cli::UsageError("--backlog must be between 1 and 100000");
+  }
+  if (backlog > 0 && !vm["modes"].defaulted()) {
+    throw cli::UsageError("--backlog runs on its own: leave out --modes");
+  }
+  const int count = backlog > 0 && vm["count"].defaulted() ? kBacklogRounds : vm["count"].as<int>();
   if (count < 1 || count > 100000) throw cli::UsageError("--count must be between 1 and 100000");
   const int robot = vm["robot-id"].as<int>();
   if (robot < 1 || robot > std::numeric_limits<int>::max() - 2) {
@@ -269,41 +304,79 @@ int bench_latency_command(const std::vector<std::string>& args) {
       throw cli::UsageError("--modes: unknown mode \"" + m + "\" (known: notify, poll, bare)");
     }
   }
+  if (backlog > 0) modes = {"backlog"};
   const bool needs_robot = std::find_if(modes.begin(), modes.end(), [](const std::string& m) {
                              return m != "bare";
                            }) != modes.end();
   auto optional_flag = [&vm](const char* name) {
     return vm.count(name) ? std::optional(vm[name].as<std::string>()) : std::nullopt;
   };
-  fs::path lower_bin, sim_bin;
+  BenchSetup setup;
   if (needs_robot) {
-    lower_bin = find_program("relay-lower", optional_flag("lower-bin"), "../../lower/relay-lower");
-    sim_bin = find_program("relay-sim-drive", optional_flag("sim-drive-bin"),
-                           "../../sim/drive/relay-sim-drive");
+    setup.lower_bin =
+        find_program("relay-lower", optional_flag("lower-bin"), "../../lower/relay-lower");
+    setup.sim_bin = find_program("relay-sim-drive", optional_flag("sim-drive-bin"),
+                                 "../../sim/drive/relay-sim-drive");
   }
   const fs::path out_dir = vm["out"].as<std::string>();
   const fs::path work = out_dir / "run";
   fs::create_directories(work);
 
-  const std::string dsn = db::resolve_dsn(optional_flag("db"));
+  // Least privilege, as in production: the commands come from a host login, each robot reads
+  // them as its own login. Given one DSN, the robots' logins are the ones `deploy/pg-local
+  // logins` names, on the same server.
+  setup.writer_dsn = db::resolve_dsn(optional_flag("db"), db::LoginKind::kHost);
+  const char* env = std::getenv("RELAY_DB");
+  const bool one_dsn_given = vm.count("db") || (env != nullptr && *env != '\0');
+  setup.robot_dsn = [one_dsn_given, writer = setup.writer_dsn](std::int32_t id) {
+    return one_dsn_given ? dsn_for_user(writer, robot_login(id))
+                         : db::resolve_dsn(std::nullopt, db::LoginKind::kRobot, id);
+  };
+  auto has = [&modes](const char* m) {
+    return std::find(modes.begin(), modes.end(), m) != modes.end();
+  };
+  std::vector<std::int32_t> robots;
+  if (needs_robot) robots.push_back(robot);
+  if (has("bare")) robots.push_back(robot + 1);
+  if (has("bare") && has("notify")) robots.push_back(robot + 2);  // the second bare listener
+  check_logins(setup, robots);
   {
-    db::Connection check(dsn);
-    if (check.exec("SELECT to_regclass('public.command_acks') IS NOT NULL").text(0, 0) != "t") {
-      throw std::runtime_error("the database has no command tables: run relay-db migrate first");
+    db::Connection check(setup.writer_dsn);
+    if (check.exec("SELECT to_regclass('public.command_sequences') IS NOT NULL").text(0, 0) !=
+        "t") {
+      throw std::runtime_error(
+          "the database has no command_sequences table: run relay-db migrate first");
     }
     const std::string host =
         check.host().starts_with("/") ? "Unix socket " + check.host() : "TCP " + check.host();
-    std::cout << "latency benchmark: " << count << " commands per mode, server "
-              << check.server_version() / 10000 << " via " << host
+    std::cout << "latency benchmark: "
+              << (backlog > 0 ? std::to_string(count) + " rounds of a backlog of " +
+                                    std::to_string(backlog) + " rows"
+                              : std::to_string(count) + " commands per mode")
+              << ", server " << check.server_version() / 10000 << " via " << host << " as "
+              << check.user()
               << ", synchronous_commit=" << check.exec("SHOW synchronous_commit").text(0, 0)
               << "\n";
+  }
+  setup.public_key = bench_key(out_dir / "keys", setup.signer);
+
+  if (backlog > 0) {
+    BacklogOptions o;
+    o.backlog = backlog;
+    o.rounds = count;
+    o.writer_dsn = setup.writer_dsn;
+    o.signer = &*setup.signer;
+    o.rig = {setup.lower_bin,        setup.sim_bin,    work, "backlog", robot,
+             setup.robot_dsn(robot), setup.public_key, true};
+    o.out_dir = out_dir;
+    run_backlog_bench(o);
+    return cli::kExitOk;
   }
 
   std::ofstream samples_csv(out_dir / "samples.csv");
   samples_csv << "mode,seq,commit_us,sent_us,sent_ms,arrived_us,arrived_ms\n";
   std::vector<ModeRun> runs;
-  const bool interleave_bare = std::find(modes.begin(), modes.end(), "bare") != modes.end() &&
-                               std::find(modes.begin(), modes.end(), "notify") != modes.end();
+  const bool interleave_bare = has("bare") && has("notify");
   if (interleave_bare) {
     // Measured during the notify commands: reported after them.
     std::erase(modes, "bare");
@@ -313,7 +386,7 @@ int bench_latency_command(const std::vector<std::string>& args) {
   for (const std::string& m : modes) {
     if (m == "bare") {
       if (!interleave_bare) {
-        NotifyRound round(dsn, robot + 1);
+        NotifyRound round(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer);
         for (int i = 0; i < count; ++i) {
           bare_ms.push_back(round.measure_one());
           std::this_thread::sleep_for(kAckLookPeriod);
@@ -331,8 +404,7 @@ int bench_latency_command(const std::vector<std::string>& args) {
                    interleave_bare ? ", interleaved with the notify commands" : "");
       runs.push_back(std::move(run));
     } else {
-      runs.push_back(run_robot_mode(dsn, m == "notify", count, robot, lower_bin, sim_bin, work,
-                                    samples_csv,
+      runs.push_back(run_robot_mode(setup, m == "notify", count, robot, work, samples_csv,
                                     m == "notify" && interleave_bare ? &bare_ms : nullptr));
     }
   }

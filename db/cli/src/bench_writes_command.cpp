@@ -39,18 +39,16 @@ struct MethodRun {
 // The paper's Table 7, for the comparison column.
 constexpr double kPaperMethod2MeanS = 1.160;
 
-void prepare_bench_schema(db::Connection& conn) {
-  if (conn.exec("SELECT to_regclass('public.laser_points') IS NOT NULL AND "
-                "to_regclass('public.laser_scans') IS NOT NULL")
+// The tables are migration 007's, so that a host login (which may not create anything) can run
+// the benchmark.
+void check_bench_schema(db::Connection& conn) {
+  const std::string schema = kBenchSchema;
+  if (conn.exec("SELECT to_regclass($1) IS NOT NULL AND to_regclass($2) IS NOT NULL",
+                db::Params().add(schema + ".laser_points").add(schema + ".laser_scans"))
           .text(0, 0) != "t") {
-    throw std::runtime_error("the database has no laser tables: run relay-db migrate first");
+    throw std::runtime_error("the database has no " + std::string(kBenchSchema) +
+                             " tables: run relay-db migrate first");
   }
-  // Same columns, keys and checks as the real tables, in a schema of the benchmark's own.
-  conn.exec(std::string("CREATE SCHEMA IF NOT EXISTS ") + kBenchSchema);
-  conn.exec(std::string("CREATE TABLE IF NOT EXISTS ") + kBenchSchema +
-            ".laser_points (LIKE public.laser_points INCLUDING ALL)");
-  conn.exec(std::string("CREATE TABLE IF NOT EXISTS ") + kBenchSchema +
-            ".laser_scans (LIKE public.laser_scans INCLUDING ALL)");
 }
 
 void empty_bench_tables(db::Connection& conn) {
@@ -164,8 +162,9 @@ int bench_writes_command(const std::vector<std::string>& args) {
   std::string all;
   for (const std::string& n : write_method_names()) all += (all.empty() ? "" : ",") + n;
   po::options_description options("relay-db bench writes [options]");
-  options.add_options()("db", po::value<std::string>(),
-                        "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
+  options.add_options()(
+      "db", po::value<std::string>(),
+      "libpq DSN of a host login (default: $RELAY_DB, then the embedded cluster's host login)")(
       "methods", po::value<std::string>()->default_value("all"),
       ("comma-separated methods, or all: " + all).c_str())(
       "transmissions", po::value<int>()->default_value(10), "transmissions per method")(
@@ -211,9 +210,10 @@ int bench_writes_command(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out_dir);
 
   const std::string dsn =
-      db::resolve_dsn(vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt);
+      db::resolve_dsn(vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt,
+                      db::LoginKind::kHost);
   db::Connection admin(dsn);
-  prepare_bench_schema(admin);
+  check_bench_schema(admin);
   const std::string sync_commit(admin.exec("SHOW synchronous_commit").text(0, 0));
   const std::string host =
       admin.host().starts_with("/") ? "Unix socket " + admin.host() : "TCP " + admin.host();

@@ -47,6 +47,17 @@ std::optional<LoggedFrame> parse_line(std::string_view line) {
 
 constexpr std::uint32_t kRpdo1Base = 0x200;
 
+bool is_rpdo1(const LoggedFrame& f) {
+  return f.cob_id > kRpdo1Base && f.cob_id <= kRpdo1Base + 0x7F && f.data.size() == 6;
+}
+
+// The target velocity (0x60FF, int32 little-endian) after the controlword.
+std::int32_t target_of(const LoggedFrame& f) {
+  return static_cast<std::int32_t>(
+      static_cast<std::uint32_t>(f.data[2]) | static_cast<std::uint32_t>(f.data[3]) << 8 |
+      static_cast<std::uint32_t>(f.data[4]) << 16 | static_cast<std::uint32_t>(f.data[5]) << 24);
+}
+
 }  // namespace
 
 std::vector<LoggedFrame> read_can_frame_log(const std::filesystem::path& path) {
@@ -74,10 +85,8 @@ std::vector<TargetBurst> target_bursts(const std::vector<LoggedFrame>& frames) {
   std::vector<TargetBurst> bursts;
   std::set<std::uint32_t> in_burst;
   for (const LoggedFrame& f : frames) {
-    if (f.cob_id <= kRpdo1Base || f.cob_id > kRpdo1Base + 0x7F || f.data.size() != 6) continue;
-    const auto target = static_cast<std::int32_t>(
-        static_cast<std::uint32_t>(f.data[2]) | static_cast<std::uint32_t>(f.data[3]) << 8 |
-        static_cast<std::uint32_t>(f.data[4]) << 16 | static_cast<std::uint32_t>(f.data[5]) << 24);
+    if (!is_rpdo1(f)) continue;
+    const std::int32_t target = target_of(f);
     const auto it = last_target.find(f.cob_id);
     const bool changed = it == last_target.end() ? target != 0 : it->second != target;
     last_target[f.cob_id] = target;
@@ -92,6 +101,27 @@ std::vector<TargetBurst> target_bursts(const std::vector<LoggedFrame>& frames) {
     ++bursts.back().frames;
   }
   return bursts;
+}
+
+StopOnBus stop_on_bus(const std::vector<LoggedFrame>& frames, std::int64_t after_us,
+                      std::int64_t until_us) {
+  std::set<std::uint32_t> drives;
+  for (const LoggedFrame& f : frames) {
+    if (is_rpdo1(f)) drives.insert(f.cob_id);
+  }
+  StopOnBus result;
+  if (drives.empty()) return result;
+  std::set<std::uint32_t> stopped;
+  for (const LoggedFrame& f : frames) {
+    if (!is_rpdo1(f) || f.host_time_us < after_us) continue;
+    if (!result.all_zero_us) {
+      if (target_of(f) == 0) stopped.insert(f.cob_id);
+      if (stopped.size() == drives.size()) result.all_zero_us = f.host_time_us;
+    } else if (f.host_time_us < until_us && target_of(f) != 0) {
+      ++result.nonzero_after;
+    }
+  }
+  return result;
 }
 
 }  // namespace relay::dbcli

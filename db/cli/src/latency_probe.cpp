@@ -1,6 +1,9 @@
 #include "relay/dbcli/latency_probe.hpp"
 
+#include <vector>
+
 #include "relay/db/transaction.hpp"
+#include "relay/dbcli/command_issue.hpp"
 
 namespace relay::dbcli {
 
@@ -16,28 +19,29 @@ std::int64_t wall_clock_us() {
       .count();
 }
 
-std::int64_t next_free_seq(db::Connection& conn, std::int32_t robot_id) {
+std::int64_t last_stored_seq(db::Connection& conn, std::int32_t robot_id) {
   return conn
-      .exec("SELECT coalesce(max(seq), 0) + 1 FROM commands WHERE robot_id = $1",
+      .exec("SELECT coalesce(max(seq), 0) FROM commands WHERE robot_id = $1",
             db::Params().add(robot_id))
       .int64(0, 0);
 }
 
-std::int64_t insert_probe_command(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
-                                  int index, std::chrono::milliseconds ttl) {
+ProbeCommit issue_probe_command(db::Connection& conn, const signing::CommandSigner& signer,
+                                std::int32_t robot_id, int index, std::chrono::milliseconds ttl) {
   db::Transaction tx(conn);
-  conn.exec(
-      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps, rule) "
-      "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5, "
-      "'latency probe')",
-      db::Params()
-          .add(robot_id)
-          .add(seq)
-          .add(static_cast<std::int64_t>(ttl.count()))
-          .add(index % 2 == 0 ? "forward" : "backward")
-          .add(kProbeSpeedMps));
+  const std::int64_t seq = reserve_command_seqs(conn, robot_id, 1);
+  Command c;
+  c.robot_id = robot_id;
+  c.issued_at = database_now(conn);
+  c.expires_at = c.issued_at + std::chrono::duration_cast<std::chrono::microseconds>(ttl);
+  c.kind = std::string(kCommandKindMode);
+  c.mode_text = index % 2 == 0 ? "forward" : "backward";
+  c.speed_mps = kProbeSpeedMps;
+  c.rule = kProbeRule;
+  std::vector<Command> rows{std::move(c)};
+  issue_commands(conn, rows, seq, &signer);
   tx.commit();
-  return wall_clock_us();
+  return {seq, wall_clock_us()};
 }
 
 }  // namespace relay::dbcli

@@ -13,8 +13,9 @@ namespace relay::dbcli {
 int migrate_command(const std::vector<std::string>& args) {
   namespace po = cli::po;
   po::options_description options("relay-db migrate [options]");
-  options.add_options()("db", po::value<std::string>(),
-                        "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
+  options.add_options()(
+      "db", po::value<std::string>(),
+      "libpq DSN of the database owner (default: $RELAY_DB, then the embedded cluster)")(
       "schema-dir", po::value<std::string>(), "directory of NNN_name.sql migrations")(
       "status", "list applied and pending migrations, change nothing");
   const std::optional<po::variables_map> parsed = cli::parse_command(options, args);
@@ -25,7 +26,7 @@ int migrate_command(const std::vector<std::string>& args) {
   db::Migrator migrator(vm.count("schema-dir")
                             ? std::filesystem::path(vm["schema-dir"].as<std::string>())
                             : db::Migrator::default_directory());
-  db::Connection conn(db::resolve_dsn(flag));
+  db::Connection conn(db::resolve_dsn(flag, db::LoginKind::kOwner));
   if (vm.count("status")) {
     const auto applied = migrator.applied(conn);
     for (const db::Migration& m : migrator.migrations()) {

@@ -8,14 +8,15 @@
 
 namespace relay::dbcli {
 
-NotifyRound::NotifyRound(const std::string& dsn, std::int32_t robot_id,
+NotifyRound::NotifyRound(const std::string& writer_dsn, const std::string& listener_dsn,
+                         std::int32_t robot_id, const signing::CommandSigner& signer,
                          std::chrono::milliseconds ttl)
-    : dsn_(dsn),
+    : listener_dsn_(listener_dsn),
       robot_id_(robot_id),
+      signer_(signer),
       ttl_(ttl),
-      writer_(dsn),
-      next_seq_(next_free_seq(writer_, robot_id)) {
-  listener_ = std::thread([this, after = next_seq_ - 1] { listen(after); });
+      writer_(writer_dsn) {
+  listener_ = std::thread([this, after = last_stored_seq(writer_, robot_id)] { listen(after); });
   std::unique_lock lock(mutex_);
   changed_.wait(lock, [this] { return listening_ || error_.has_value(); });
   if (error_) {
@@ -33,7 +34,7 @@ NotifyRound::~NotifyRound() {
 
 void NotifyRound::listen(std::int64_t after_seq) {
   try {
-    db::Connection conn(dsn_);
+    db::Connection conn(listener_dsn_);
     conn.prepare("bare_fetch", kLowerFetchSql);
     conn.listen(kCommandsChannel);
     {
@@ -49,8 +50,10 @@ void NotifyRound::listen(std::int64_t after_seq) {
       bool wake = false;
       while (auto n = conn.next_notification()) wake = wake || n->payload == ours;
       if (!wake) continue;
-      db::Result r =
-          conn.exec_prepared("bare_fetch", db::Params().add(robot_id_).add(last_seq).add(64));
+      // relay-lower's query as relay-lower runs it in the steady state: nothing handled above
+      // last_seq, so the handled ranges ($4, $5) are empty.
+      db::Result r = conn.exec_prepared(
+          "bare_fetch", db::Params().add(robot_id_).add(last_seq).add(64).add("{}").add("{}"));
       const std::int64_t now = wall_clock_us();
       {
         std::lock_guard lock(mutex_);
@@ -72,8 +75,9 @@ void NotifyRound::listen(std::int64_t after_seq) {
 }
 
 double NotifyRound::measure_one(std::chrono::milliseconds limit) {
-  const std::int64_t seq = next_seq_++;
-  const std::int64_t commit_us = insert_probe_command(writer_, robot_id_, seq, index_++, ttl_);
+  const ProbeCommit probe = issue_probe_command(writer_, signer_, robot_id_, index_++, ttl_);
+  const std::int64_t seq = probe.seq;
+  const std::int64_t commit_us = probe.commit_us;
   std::unique_lock lock(mutex_);
   if (!changed_.wait_for(lock, limit,
                          [&] { return error_.has_value() || fetched_at_us_.contains(seq); })) {

@@ -26,7 +26,8 @@ int query_command(const std::vector<std::string>& args) {
   namespace po = cli::po;
   po::options_description options("relay-db query NAME [options]");
   options.add_options()("name", po::value<std::string>(), "query name")(
-      "db", po::value<std::string>(), "libpq DSN (default: $RELAY_DB, then the embedded cluster)")(
+      "db", po::value<std::string>(),
+      "libpq DSN (default: $RELAY_DB, then the embedded cluster's analyst login)")(
       "robot", po::value<int>()->default_value(1), "robot id")(
       "from", po::value<std::string>()->default_value("-infinity"), "start time (timestamptz)")(
       "to", po::value<std::string>()->default_value("infinity"), "end time (timestamptz)")(
@@ -59,7 +60,7 @@ int query_command(const std::vector<std::string>& args) {
   }
   const std::optional<std::string> dsn_flag =
       vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt;
-  db::Connection conn(db::resolve_dsn(dsn_flag));
+  db::Connection conn(db::resolve_dsn(dsn_flag, db::LoginKind::kAnalyst));
   db::Result result;
   try {
     result = conn.exec(query->sql, params);

@@ -1,14 +1,22 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
 namespace relay::db {
 
+// Which login of the embedded cluster a tool uses when it is given no DSN. Only migrations and
+// provisioning connect as the owner; everything else uses the least-privileged login of its
+// kind, which `deploy/pg-local logins` provisions.
+enum class LoginKind { kOwner, kHost, kRobot, kAnalyst, kOperator };
+
 // The DSN a tool uses: --db, else $RELAY_DB, else the embedded cluster started by
-// `deploy/pg-local start` (its metadata directory is $RELAY_PG_DIR or the build's default).
-// Throws std::runtime_error telling the user the three ways when none is available.
-std::string resolve_dsn(const std::optional<std::string>& from_flag);
+// `deploy/pg-local start` (its metadata directory is $RELAY_PG_DIR or the build's default):
+// `dsn` for the owner, `dsn-host`, `dsn-robot-<robot_id>`, `dsn-analyst`, `dsn-operator` for
+// the others. Throws std::runtime_error saying what to run when none is available.
+std::string resolve_dsn(const std::optional<std::string>& from_flag,
+                        LoginKind kind = LoginKind::kOwner, std::int32_t robot_id = 0);
 
 // The DSN with any password removed, safe for logs and error messages. A DSN libpq cannot
 // parse is shown as "<unparseable DSN>" rather than echoed, since it may hold a password.

@@ -29,4 +29,15 @@ struct TargetBurst {
 };
 std::vector<TargetBurst> target_bursts(const std::vector<LoggedFrame>& frames);
 
+// What the bus saw of a stop committed at `after_us`: the moment by which every drive that the
+// log shows receiving targets at all had received a zero target at or after `after_us` (empty
+// when one never did), and how many RPDO1s with a nonzero target arrived after that moment and
+// before `until_us` (a stop overridden by an older command would show here).
+struct StopOnBus {
+  std::optional<std::int64_t> all_zero_us;
+  std::size_t nonzero_after = 0;
+};
+StopOnBus stop_on_bus(const std::vector<LoggedFrame>& frames, std::int64_t after_us,
+                      std::int64_t until_us);
+
 }  // namespace relay::dbcli

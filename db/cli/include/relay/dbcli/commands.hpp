@@ -9,6 +9,9 @@ namespace relay::dbcli {
 // from relay::cli::ExitCode; usage errors are thrown as cli::UsageError.
 int migrate_command(const std::vector<std::string>& args);
 int query_command(const std::vector<std::string>& args);
+int add_login_command(const std::vector<std::string>& args);
+// relay-db command stop|fault-reset
+int operator_command(const std::vector<std::string>& args);
 int bench_writes_command(const std::vector<std::string>& args);
 int bench_latency_command(const std::vector<std::string>& args);
 

@@ -11,17 +11,20 @@
 #include <thread>
 
 #include "relay/db/connection.hpp"
+#include "relay/signing/command_signature.hpp"
 
 namespace relay::dbcli {
 
 // The floor under relay-lower's commit-to-CAN latency, measured with bare libpq: one
-// connection inserts a command and commits; a second connection, LISTENing on the channel the
-// commands trigger NOTIFYs, wakes on the notification and fetches the row with the same query
-// relay-lower runs. The rows go to `robot_id`, which no robot should serve.
+// connection (a host login) issues a signed command and commits; a second connection (the robot
+// login of `robot_id`), LISTENing on the channel the commands trigger NOTIFYs, wakes on the
+// notification and fetches the row with the same query relay-lower runs. The rows go to
+// `robot_id`, which no robot should serve.
 class NotifyRound {
  public:
   // Connects both ends and starts the listener thread; throws db::DbError on failure.
-  NotifyRound(const std::string& dsn, std::int32_t robot_id,
+  NotifyRound(const std::string& writer_dsn, const std::string& listener_dsn, std::int32_t robot_id,
+              const signing::CommandSigner& signer,
               std::chrono::milliseconds ttl = std::chrono::milliseconds(2000));
   ~NotifyRound();
   NotifyRound(const NotifyRound&) = delete;
@@ -34,11 +37,11 @@ class NotifyRound {
  private:
   void listen(std::int64_t after_seq);
 
-  std::string dsn_;
+  std::string listener_dsn_;
   std::int32_t robot_id_;
+  signing::CommandSigner signer_;
   std::chrono::milliseconds ttl_;
   db::Connection writer_;
-  std::int64_t next_seq_;
   int index_ = 0;
 
   std::mutex mutex_;
