@@ -4,8 +4,10 @@
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "relay/cli/cli.hpp"
@@ -14,7 +16,9 @@
 #include "relay/host/camera_pipeline.hpp"
 #include "relay/host/host_config.hpp"
 #include "relay/host/host_daemon.hpp"
+#include "relay/outbox/host_run.hpp"
 #include "relay/perception/perception_bench.hpp"
+#include "relay/signing/key_files.hpp"
 
 namespace {
 
@@ -25,14 +29,20 @@ constexpr const char* kUsage =
     "  run                 the host daemon: laser + decisions -> command and sensor rows\n"
     "  bench perception    detect/describe/match timings, matching accuracy, pipeline fps\n";
 
-// `table` and `column` are fixed names from this file, never input; the robot id is a parameter.
-std::int64_t max_seq(db::Connection& conn, const char* table, const char* column,
-                     std::int32_t robot) {
-  return conn
-      .exec(std::string("SELECT coalesce(max(") + column + "), 0) FROM " + table +
-                " WHERE robot_id = $1",
-            db::Params().add(robot))
-      .int64(0, 0);
+// The signer of signing.key_file; a file that cannot be used is a configuration error (exit 2).
+std::shared_ptr<const signing::CommandSigner> load_command_signer(
+    const std::optional<std::filesystem::path>& key_file) {
+  if (!key_file) {
+    spdlog::warn(
+        "commands are unsigned (no signing.key_file in the config): robots that require "
+        "signatures, relay-lower's default, reject every one of them");
+    return nullptr;
+  }
+  try {
+    return std::make_shared<const signing::CommandSigner>(signing::load_signer(*key_file));
+  } catch (const std::exception& e) {
+    throw cli::UsageError(std::string("config key \"signing.key_file\": ") + e.what());
+  }
 }
 
 int run_daemon(const std::vector<std::string>& args) {
@@ -81,21 +91,28 @@ int run_daemon(const std::vector<std::string>& args) {
     }
   }
   if (vm.count("camera")) config.camera.source = vm["camera"].as<std::string>();
+  host::check_host_config(config);
   config.daemon.commands.robot_id = config.daemon.robot_id;
-  config.outbox.dsn = db::resolve_dsn(config.db);
+  config.outbox.signer = load_command_signer(config.signing_key_file);
+  config.outbox.dsn = db::resolve_dsn(config.db, db::LoginKind::kHost);
 
   std::int64_t last_frame_seq = 0;
   {
-    // The sequences continue from what is stored, so a restarted host never reuses a seq.
+    // A relay_writer login is enough for everything here. The run's scan seqs start after every
+    // one an earlier run stored or assigned; command seqs are the database's to assign.
     db::Connection conn = db::connect_with_retry(
         config.outbox.dsn,
         {std::chrono::milliseconds(200), std::chrono::milliseconds(2000), 2.0, 15},
         [](int attempt, const std::string& error) {
           spdlog::warn("database not reachable yet (attempt {}): {}", attempt, error);
         });
-    config.daemon.last_command_seq = max_seq(conn, "commands", "seq", config.daemon.robot_id);
-    config.daemon.last_scan_seq = max_seq(conn, "laser_scans", "scan_seq", config.daemon.robot_id);
-    last_frame_seq = max_seq(conn, "detections", "frame_seq", config.daemon.robot_id);
+    config.outbox.run = outbox::start_host_run(conn, config.daemon.robot_id);
+    config.daemon.first_scan_seq = config.outbox.run->first_scan_seq;
+    last_frame_seq = conn.exec(
+                             "SELECT coalesce(max(frame_seq), 0) FROM detections "
+                             "WHERE robot_id = $1",
+                             db::Params().add(config.daemon.robot_id))
+                         .int64(0, 0);
   }
 
   outbox::Outbox outbox(config.outbox);
@@ -113,10 +130,12 @@ int run_daemon(const std::vector<std::string>& args) {
     camera->start();
   }
   daemon.start();
-  spdlog::info("robot {}: laser {}:{}, policy {}, command seq from {}", config.daemon.robot_id,
+  spdlog::info("robot {}: host run {}, scan seq from {}, laser {}:{}, policy {}, commands {}",
+               config.daemon.robot_id, config.outbox.run->run_id, config.daemon.first_scan_seq,
                config.daemon.laser.address, config.daemon.laser.port,
                config.daemon.policy == decision::PolicyKind::kPaper ? "paper" : "corridor",
-               config.daemon.last_command_seq + 1);
+               config.outbox.signer ? "signed with key " + config.outbox.signer->key_id()
+                                    : std::string("unsigned"));
 
   boost::asio::steady_timer progress(io);
   const cli::ShutdownTrigger trigger(
@@ -144,6 +163,8 @@ int run_daemon(const std::vector<std::string>& args) {
 
   const outbox::OutboxCounters oc = outbox.counters();
   nlohmann::json summary = {
+      {"host_run", config.outbox.run->run_id},
+      {"signed", config.outbox.signer != nullptr},
       {"scans", daemon.counters().scans},
       {"laser_errors", daemon.counters().laser_errors},
       {"commands_issued", daemon.commands().issued()},
@@ -156,7 +177,9 @@ int run_daemon(const std::vector<std::string>& args) {
         {"dropped_scans", oc.dropped_scans},
         {"dropped_commands", oc.dropped_commands},
         {"rejected_rows", oc.rejected_rows},
-        {"not_written", oc.queued}}},
+        {"duplicates_skipped", oc.duplicates_skipped},
+        {"not_written", oc.queued},
+        {"run_stopped", oc.run_stopped}}},
   };
   if (camera) {
     const host::CameraCounters cc = camera->counters();

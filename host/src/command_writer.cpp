@@ -4,9 +4,22 @@
 
 namespace relay::host {
 
-CommandWriter::CommandWriter(outbox::Outbox& outbox, CommandWriterOptions options,
-                             std::int64_t last_seq)
-    : outbox_(outbox), options_(options), seq_(last_seq) {}
+namespace {
+
+// A rule text cut to what the table stores, at a UTF-8 character boundary, so an explanation
+// that grew long never gets the command refused.
+std::string bounded_rule(std::string rule) {
+  if (rule.size() <= kMaxRuleBytes) return rule;
+  std::size_t end = kMaxRuleBytes;
+  while (end > 0 && (static_cast<unsigned char>(rule[end]) & 0xC0) == 0x80) --end;
+  rule.resize(end);
+  return rule;
+}
+
+}  // namespace
+
+CommandWriter::CommandWriter(outbox::Outbox& outbox, CommandWriterOptions options)
+    : outbox_(outbox), options_(options) {}
 
 bool CommandWriter::offer(const decision::Decision& decision, TimePoint now,
                           const std::optional<std::string>& rule_text) {
@@ -16,13 +29,12 @@ bool CommandWriter::offer(const decision::Decision& decision, TimePoint now,
   outbox::CommandRecord record;
   Command& c = record.command;
   c.robot_id = options_.robot_id;
-  c.seq = ++seq_;
   c.issued_at = now;
   c.expires_at = now + options_.ttl;
   c.kind = std::string(kCommandKindMode);
   c.mode_text = std::string(to_string(decision.mode));
   c.speed_mps = decision.speed_mps;
-  c.rule = rule_text ? *rule_text : decision.explanation.to_string();
+  c.rule = bounded_rule(rule_text ? *rule_text : decision.explanation.to_string());
   outbox_.push(std::move(record));
   ++issued_;
   if (changed) ++by_rule_[decision.explanation.rule];

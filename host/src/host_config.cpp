@@ -1,9 +1,47 @@
 #include "relay/host/host_config.hpp"
 
+#include <charconv>
+
 #include "relay/cli/cli.hpp"
 #include "relay/cli/json_config.hpp"
 
 namespace relay::host {
+
+namespace {
+
+// The shortest text that reads back as the same double: 0.6000001 must not print as 0.6 in a
+// message saying it exceeds 0.6.
+std::string exact(double v) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, end);
+}
+
+}  // namespace
+
+void check_host_config(const HostConfig& c) {
+  const auto ttl = c.daemon.commands.ttl.count();
+  const auto refresh = c.daemon.commands.refresh_period.count();
+  if (refresh >= ttl) {
+    throw cli::UsageError("config keys \"commands.refresh_ms\" (" + std::to_string(refresh) +
+                          ") and \"commands.ttl_ms\" (" + std::to_string(ttl) +
+                          "): refresh_ms must be below ttl_ms, or leases lapse between refreshes");
+  }
+  const double speed = c.daemon.platform.speed_mps;
+  if (!(c.max_speed_mps > 0.0)) {
+    throw cli::UsageError("config key \"limits.max_speed_mps\": " + exact(c.max_speed_mps) +
+                          " is not above 0");
+  }
+  if (!(speed > 0.0)) {
+    throw cli::UsageError("config key \"platform.speed_mps\": " + exact(speed) + " is not above 0");
+  }
+  if (speed > c.max_speed_mps) {
+    throw cli::UsageError("config keys \"platform.speed_mps\" (" + exact(speed) +
+                          ") and \"limits.max_speed_mps\" (" + exact(c.max_speed_mps) +
+                          "): the speed exceeds the robot's limit, which would reject every "
+                          "motion command");
+  }
+}
 
 HostConfig load_host_config(const std::filesystem::path& file) {
   HostConfig c;
@@ -44,6 +82,10 @@ HostConfig load_host_config(const std::filesystem::path& file) {
       platform.get_double("laser_y_mm", c.daemon.platform.laser_y_mm, -5000, 5000);
   platform.finish();
 
+  cli::JsonConfig limits = j.section("limits");
+  c.max_speed_mps = limits.get_double("max_speed_mps", c.max_speed_mps, 0, 10);
+  limits.finish();
+
   cli::JsonConfig commands = j.section("commands");
   c.daemon.commands.ttl = std::chrono::milliseconds(
       commands.get_int("ttl_ms", static_cast<int>(c.daemon.commands.ttl.count()), 10, 10000));
@@ -66,7 +108,17 @@ HostConfig load_host_config(const std::filesystem::path& file) {
       camera.get_double("template_width_mm", c.camera.template_width_mm, 1, 10000);
   c.camera.max_fps = camera.get_double("max_fps", c.camera.max_fps, 0.1, 1000);
   camera.finish();
+
+  cli::JsonConfig signing = j.section("signing");
+  if (signing.has("key_file")) {
+    const std::filesystem::path key = signing.get_string("key_file", "");
+    if (key.empty()) throw cli::UsageError("config key \"signing.key_file\": is empty");
+    // Relative to the config file, so a config and its keys can move together.
+    c.signing_key_file = key.is_absolute() ? key : file.parent_path() / key;
+  }
+  signing.finish();
   j.finish();
+  check_host_config(c);
   return c;
 }
 

@@ -12,8 +12,8 @@ HostDaemon::HostDaemon(boost::asio::io_context& io, HostDaemonOptions options,
       outbox_(outbox),
       laser_(io, options_.laser),
       policy_(decision::make_avoidance_policy(options_.policy, options_.platform)),
-      writer_(outbox, options_.commands, options_.last_command_seq),
-      scan_seq_(options_.last_scan_seq) {}
+      writer_(outbox, options_.commands),
+      scan_seq_(options_.first_scan_seq - 1) {}
 
 void HostDaemon::start() {
   laser_.start_streaming([this](const laser::LaserScan& scan) { on_scan(scan); },

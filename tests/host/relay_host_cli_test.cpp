@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 #include "process.hpp"
 #include "test_database.hpp"
@@ -32,6 +34,35 @@ TEST(RelayHostCli, RejectsBadFlagsValuesAndConfigsWithOneLineAndExit2) {
       testing::run_process(std::string(RELAY_HOST_BINARY) + " run --config " + config.string());
   EXPECT_NE(r.output.find("laser.prot"), std::string::npos) << r.output;
   std::filesystem::remove(config);
+}
+
+TEST(RelayHostCli, ConfigChecksAndAnUnusableKeyFileAreExit2WithOneLineNamingTheKey) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("host_cli_" + testing::unique_suffix());
+  std::filesystem::create_directories(dir);
+  // A secret key readable by others is refused, as is one that does not exist.
+  std::ofstream(dir / "open.secret") << "relay-ed25519-secret-v1 open AAAA\n";
+  std::filesystem::permissions(dir / "open.secret", std::filesystem::perms::owner_read |
+                                                        std::filesystem::perms::owner_write |
+                                                        std::filesystem::perms::others_read);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"commands": {"ttl_ms": 300, "refresh_ms": 300}})", "commands.refresh_ms"},
+      {R"({"platform": {"speed_mps": 0.7}})", "limits.max_speed_mps"},
+      {R"({"platform": {"speed_mps": 0}})", "platform.speed_mps"},
+      {R"({"signing": {"key_file": "missing.secret"}})", "signing.key_file"},
+      {R"({"signing": {"key_file": "open.secret"}})", "signing.key_file"},
+  };
+  for (const auto& [json, key] : cases) {
+    std::ofstream(dir / "host.json") << json;
+    // No database is reachable at this DSN: the checks come first.
+    const auto r = testing::run_process(std::string(RELAY_HOST_BINARY) + " run --config " +
+                                        (dir / "host.json").string() +
+                                        " --db 'host=127.0.0.1 port=1 connect_timeout=1'");
+    EXPECT_EQ(r.exit_code, 2) << json << ": " << r.output;
+    EXPECT_EQ(lines(r.output), 1) << json << ": " << r.output;
+    EXPECT_NE(r.output.find(key), std::string::npos) << json << ": " << r.output;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(RelayHostCli, UnreachableDatabaseIsExit1) {

@@ -4,64 +4,31 @@
 
 #include <thread>
 
+#include "outbox_test_support.hpp"
 #include "relay/db/migrator.hpp"
-#include "relay/shared/time_text.hpp"
 #include "test_database.hpp"
+#include "test_login.hpp"
 
 namespace relay::outbox {
 namespace {
 
-ScanRecord scan(std::int64_t seq, int points = 1081) {
-  ScanRecord s;
-  s.robot_id = 1;
-  s.scan_seq = seq;
-  s.sensor_time_ms = static_cast<std::int32_t>(seq * 25);
-  s.host_time = now_us();
-  s.start_step = 0;
-  s.end_step = points - 1;
-  s.angle_min_rad = -2.356;
-  s.angle_step_rad = 0.00436;
-  for (int i = 0; i < points; ++i) s.ranges_mm.push_back(1000 + i);
-  return s;
-}
+using test::command;
+using test::count;
+using test::scan;
+using test::wait_for;
 
-CommandRecord command(std::int64_t seq) {
-  CommandRecord r;
-  r.command.robot_id = 1;
-  r.command.seq = seq;
-  r.command.issued_at = now_us();
-  r.command.expires_at = r.command.issued_at + std::chrono::milliseconds(300);
-  r.command.kind = "mode";
-  r.command.mode_text = "forward";
-  r.command.speed_mps = 0.2;
-  r.command.rule = "test";
-  return r;
-}
-
-bool wait_for(const std::function<bool()>& done,
-              std::chrono::seconds limit = std::chrono::seconds(20)) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return true;
-}
-
-std::int64_t count(db::Connection& conn, const std::string& table) {
-  return conn.exec("SELECT count(*) FROM " + table).int64(0, 0);
-}
-
-TEST(Outbox, WritesCommandsScansPaperPointsAndDetections) {
+TEST(Outbox, WritesCommandsScansPaperPointsAndDetectionsAsAWriterLogin) {
   testing::TestDatabase database;
+  testing::TestLogin writer(database, "host");
+  db::Connection owner = database.connect();
   OutboxOptions options;
-  options.dsn = database.dsn();
+  options.dsn = writer.dsn();
   options.paper_points = true;
   Outbox outbox(options);
   outbox.start();
   for (int i = 1; i <= 5; ++i) outbox.push(scan(i));
-  outbox.push(command(1));
-  outbox.push(command(2));
+  outbox.push(command());
+  outbox.push(command());
   DetectionRecord d;
   d.robot_id = 1;
   d.frame_seq = 9;
@@ -73,10 +40,14 @@ TEST(Outbox, WritesCommandsScansPaperPointsAndDetections) {
   d.inliers = 42;
   outbox.push(d);
   outbox.stop();
-  db::Connection conn = database.connect();
+  db::Connection& conn = owner;
   EXPECT_EQ(count(conn, "laser_scans"), 5);
   EXPECT_EQ(count(conn, "laser_points"), 5 * 1081);
   EXPECT_EQ(count(conn, "commands"), 2);
+  EXPECT_EQ(conn.exec("SELECT count(*) FROM commands WHERE issued_by = $1",
+                      db::Params().add(writer.name()))
+                .int64(0, 0),
+            2);
   EXPECT_EQ(conn.exec("SELECT corners[8], inliers, box_w FROM detections").float64(0, 0), 8.5);
   EXPECT_EQ(
       conn.exec("SELECT data FROM laser_points WHERE scan_seq = 3 AND step = 1080").int64(0, 0),
@@ -86,47 +57,60 @@ TEST(Outbox, WritesCommandsScansPaperPointsAndDetections) {
   EXPECT_EQ(c.points_written, 5 * 1081);
   EXPECT_EQ(c.commands_written, 2);
   EXPECT_EQ(c.detections_written, 1);
+  EXPECT_EQ(c.rejected_rows, 0);
   EXPECT_EQ(c.queued, 0u);
 }
 
 TEST(Outbox, RowsAlreadyStoredAreSkippedNotDuplicated) {
   testing::TestDatabase database;
+  db::Connection conn = database.connect();
   OutboxOptions options;
   options.dsn = database.dsn();
+  options.run = start_host_run(conn, 1);
   {
     Outbox first(options);
     first.start();
     first.push(scan(1));
-    first.push(command(1));
+    first.push(command());
     first.stop();
   }
+  // The same run again, as a retry after a lost commit reply would send the same rows: the
+  // command is the same (run, host_ref), the scan the same (robot, scan_seq).
   Outbox again(options);
   again.start();
-  again.push(scan(1));  // as a retry after a lost commit reply would
-  again.push(command(1));
+  again.push(scan(1));
+  again.push(command());
   again.push(scan(2));
   again.stop();
-  db::Connection conn = database.connect();
   EXPECT_EQ(count(conn, "laser_scans"), 2);
   EXPECT_EQ(count(conn, "commands"), 1);
   EXPECT_EQ(again.counters().duplicates_skipped, 2);
+  EXPECT_EQ(again.counters().commands_written, 0);
+  EXPECT_EQ(again.counters().scans_written, 1);
 }
 
-TEST(Outbox, ARowTheServerRefusesIsCountedAndDoesNotBlockTheRest) {
+TEST(Outbox, ARowTheServerRefusesIsCountedAndDoesNotTakeTheRestWithIt) {
   testing::TestDatabase database;
   OutboxOptions options;
   options.dsn = database.dsn();
   options.flush_period = std::chrono::milliseconds(20);
   Outbox outbox(options);
-  outbox.start();
-  ScanRecord bad = scan(1);
+  ScanRecord bad = scan(2);
   bad.end_step = 5;  // violates the ranges/step-range check
+  // Queued before the writer starts, so all three travel in one batch.
+  outbox.push(scan(1));
   outbox.push(bad);
+  outbox.push(scan(3));
+  outbox.start();
   ASSERT_TRUE(wait_for([&] { return outbox.counters().rejected_rows == 1; }));
-  outbox.push(scan(2));
+  outbox.push(scan(4));
   outbox.stop();
   db::Connection conn = database.connect();
-  EXPECT_EQ(count(conn, "laser_scans"), 1);
+  EXPECT_EQ(conn.exec("SELECT string_agg(scan_seq::text, ',' ORDER BY scan_seq) FROM laser_scans")
+                .text(0, 0),
+            "1,3,4");
+  EXPECT_EQ(outbox.counters().scans_written, 3);
+  EXPECT_EQ(outbox.counters().rejected_scans, 1);
 }
 
 TEST(Outbox, MemoryIsBoundedWhileTheDatabaseIsAway) {
@@ -147,20 +131,21 @@ TEST(Outbox, MemoryIsBoundedWhileTheDatabaseIsAway) {
 
 TEST(Outbox, KeepsEveryRowAcrossAServerRestartAndWritesNoneTwice) {
   testing::PrivateCluster cluster;
+  OutboxOptions options;
   {
     db::Connection c(cluster.dsn());
     db::Migrator(RELAY_SCHEMA_DIR_FOR_TESTS).migrate(c);
+    options.run = start_host_run(c, 1);
   }
-  OutboxOptions options;
   options.dsn = cluster.dsn();
   options.flush_period = std::chrono::milliseconds(20);
   Outbox outbox(options);
   outbox.start();
-  std::int64_t seq = 0;
+  std::int64_t seq = options.run->first_scan_seq - 1;
   auto push_some = [&](int n) {
     for (int i = 0; i < n; ++i) {
       outbox.push(scan(++seq, 200));
-      if (seq % 10 == 0) outbox.push(command(seq / 10));
+      if (seq % 10 == 0) outbox.push(command());
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   };
@@ -180,10 +165,20 @@ TEST(Outbox, KeepsEveryRowAcrossAServerRestartAndWritesNoneTwice) {
           .int64(0, 0),
       300);
   EXPECT_EQ(count(conn, "commands"), 30);
+  EXPECT_EQ(conn.exec("SELECT count(DISTINCT host_ref) FROM commands").int64(0, 0), 30);
   const OutboxCounters c = outbox.counters();
   EXPECT_EQ(c.scans_written, 300);
+  EXPECT_EQ(c.commands_written, 30);
   EXPECT_EQ(c.dropped_scans, 0);
   EXPECT_GE(c.connection_failures, 1);
+  db::Result run = conn.exec(
+      "SELECT clean, scans_written, scans_stored, scans_missing FROM "
+      "host_run_scans");
+  ASSERT_EQ(run.rows(), 1);
+  EXPECT_EQ(run.text(0, 0), "t");
+  EXPECT_EQ(run.int64(0, 1), 300);
+  EXPECT_EQ(run.int64(0, 2), 300);
+  EXPECT_EQ(run.int64(0, 3), 0);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
+#include "relay/outbox/command_issuer.hpp"
 #include "relay/shared/time_text.hpp"
 
 namespace relay::outbox {
@@ -17,8 +18,7 @@ namespace {
 // Staging tables (db::StagedCopy) live in the writer's session only and empty themselves at
 // commit.
 std::string create_staging_sql() {
-  return db::StagedCopy::create_staging_sql("commands", "outbox_commands") + ";" +
-         db::StagedCopy::create_staging_sql("laser_scans", "outbox_scans") + ";" +
+  return db::StagedCopy::create_staging_sql("laser_scans", "outbox_scans") + ";" +
          db::StagedCopy::create_staging_sql("detections", "outbox_detections");
 }
 
@@ -42,6 +42,24 @@ void optional_field(db::CopyWriter& copy, const std::optional<double>& v) {
   }
 }
 
+// Runs `body` in one transaction. A data error (the server refuses a row) rolls it back and
+// returns false with the message; a lost connection propagates, so the caller keeps the batch
+// queued and sends it again after reconnecting.
+template <typename Body>
+bool in_transaction(db::Connection& conn, std::string& error, Body&& body) {
+  try {
+    db::Transaction tx(conn);
+    body();
+    tx.commit();
+    return true;
+  } catch (const db::ConnectionError&) {
+    throw;
+  } catch (const db::DbError& e) {
+    error = e.what();
+    return false;
+  }
+}
+
 // Drops from the front of a queue whatever a committed batch covered.
 template <typename Q>
 void forget_upto(Q& queue, std::uint64_t id) {
@@ -50,7 +68,9 @@ void forget_upto(Q& queue, std::uint64_t id) {
 
 }  // namespace
 
-Outbox::Outbox(OutboxOptions options) : options_(std::move(options)) {}
+Outbox::Outbox(OutboxOptions options) : options_(std::move(options)) {
+  if (options_.run) scans_assigned_upto_ = options_.run->first_scan_seq - 1;
+}
 
 Outbox::~Outbox() {
   stop(std::chrono::milliseconds(0));
@@ -87,6 +107,7 @@ bool Outbox::push(CommandRecord command) {
       ++counters_.dropped_commands;
       kept = false;
     }
+    command.host_ref = next_host_ref_++;
     commands_.push_back({next_id_++, std::move(command)});
   }
   wake_.notify_one();  // a command is written at once, not at the next flush period
@@ -113,6 +134,10 @@ bool Outbox::make_room_for_sensor_row() {
 
 bool Outbox::push(ScanRecord scan) {
   std::lock_guard lock(mutex_);
+  // Assigned counts even if the scan is dropped later: its seq is spent either way.
+  if (options_.run && scan.robot_id == options_.run->robot_id) {
+    scans_assigned_upto_ = std::max(scans_assigned_upto_, scan.scan_seq);
+  }
   const bool kept = make_room_for_sensor_row();
   scans_.push_back({next_id_++, std::move(scan)});
   return kept;
@@ -217,79 +242,150 @@ void Outbox::run() {
     forget(batch);
     if (sensors_due) next_sensor_flush = std::chrono::steady_clock::now() + options_.flush_period;
   }
+  lock.unlock();
+  if (options_.run) finish_run();
   conn_.reset();
   connected_ = false;
 }
 
 void Outbox::commit(const Batch& batch) {
-  // Data errors (a row the server refuses) are logged, counted and dropped: one bad row must
-  // not wedge everything behind it. Connection errors propagate and the batch is retried.
-  auto guarded = [&](const char* what, std::size_t rows, auto&& body) {
-    if (rows == 0) return;
-    try {
-      db::Transaction tx(*conn_);
-      body();
-      tx.commit();
-      std::lock_guard lock(mutex_);
-      ++counters_.transactions;
-    } catch (const db::ConnectionError&) {
-      throw;
-    } catch (const db::DbError& e) {
-      spdlog::error("outbox: {} rows refused: {}", rows, e.what());
-      std::lock_guard lock(mutex_);
-      counters_.rejected_rows += static_cast<std::int64_t>(rows);
-      (void)what;
-    }
-  };
-  guarded("commands", batch.commands.size(), [&] { write_commands(*conn_, batch.commands); });
   if (!batch.commands.empty()) {
+    write_commands(batch.commands);
     std::lock_guard lock(mutex_);
     forget_upto(commands_, batch.commands_upto);
   }
-  guarded("sensor", batch.scans.size() + batch.detections.size(), [&] {
-    write_scans(*conn_, batch.scans);
-    write_detections(*conn_, batch.detections);
-  });
+  if (!batch.scans.empty() || !batch.detections.empty())
+    write_sensors(batch.scans, batch.detections);
 }
 
-void Outbox::write_commands(db::Connection& conn, const std::vector<CommandRecord>& rows) {
-  db::CopyWriter copy(conn,
-                      "COPY outbox_commands (robot_id, seq, issued_at, expires_at, kind, mode, "
-                      "speed_mps, vx_mps, vy_mps, wz_radps, rule) FROM STDIN",
-                      11);
-  for (const CommandRecord& r : rows) {
-    const Command& c = r.command;
-    copy.field(c.robot_id).field(c.seq).field(to_timestamptz(c.issued_at));
-    copy.field(to_timestamptz(c.expires_at)).field(c.kind);
-    if (c.mode_text.empty()) {
-      copy.null();
-    } else {
-      copy.field(c.mode_text);
-    }
-    optional_field(copy, c.speed_mps);
-    const bool twist = c.kind == kCommandKindTwist;
-    optional_field(copy, twist ? std::optional(c.twist.vx_mps) : std::nullopt);
-    optional_field(copy, twist ? std::optional(c.twist.vy_mps) : std::nullopt);
-    optional_field(copy, twist ? std::optional(c.twist.wz_radps) : std::nullopt);
-    copy.field(c.rule);
-    copy.end_row();
+void Outbox::write_commands(const std::vector<CommandRecord>& rows) {
+  const signing::CommandSigner* signer = options_.signer.get();
+  auto count = [&](const IssuedCommands& issued) {
+    std::lock_guard lock(mutex_);
+    counters_.commands_written += issued.written;
+    counters_.duplicates_skipped += issued.duplicates;
+    ++counters_.transactions;
+  };
+  std::string error;
+  IssuedCommands issued;
+  if (in_transaction(*conn_, error,
+                     [&] { issued = issue_commands(*conn_, rows, options_.run, signer); })) {
+    count(issued);
+    return;
   }
-  copy.finish();
-  // Rows already stored (the commit of an earlier attempt succeeded but its reply was lost)
-  // are skipped; order by seq so the increasing-seq trigger sees them in order.
-  const std::int64_t inserted =
-      conn.exec(
-              "INSERT INTO commands SELECT s.* FROM outbox_commands s WHERE NOT EXISTS "
-              "(SELECT 1 FROM commands c WHERE c.robot_id = s.robot_id AND c.seq = s.seq) "
-              "ORDER BY s.robot_id, s.seq")
-          .affected_rows();
-  std::lock_guard lock(mutex_);
-  counters_.commands_written += inserted;
-  counters_.duplicates_skipped += static_cast<std::int64_t>(rows.size()) - inserted;
+  // The batch was rolled back, seqs included. One refused command must not take the good ones
+  // with it (nor wedge the queue behind it), so each goes again in a transaction of its own.
+  if (rows.size() > 1) {
+    spdlog::warn("outbox: a batch of {} commands was refused ({}); storing them one by one",
+                 rows.size(), error);
+  }
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (rows.size() > 1 && in_transaction(*conn_, error, [&] {
+          issued = issue_commands(*conn_, std::span(rows).subspan(i, 1), options_.run, signer);
+        })) {
+      count(issued);
+      continue;
+    }
+    const Command& c = rows[i].command;
+    spdlog::error("outbox: command for robot {} ({} {}, rule \"{}\") refused: {}", c.robot_id,
+                  c.kind, c.mode_text, c.rule, error);
+    std::lock_guard lock(mutex_);
+    ++counters_.rejected_rows;
+  }
 }
 
-void Outbox::write_scans(db::Connection& conn, const std::vector<ScanRecord>& rows) {
-  if (rows.empty()) return;
+void Outbox::write_sensors(std::span<const ScanRecord> scans,
+                           std::span<const DetectionRecord> detections) {
+  auto count = [&](const SensorWritten& w) {
+    std::lock_guard lock(mutex_);
+    counters_.scans_written += w.scans;
+    counters_.points_written += w.points;
+    counters_.detections_written += w.detections;
+    counters_.duplicates_skipped += w.duplicates;
+    ++counters_.transactions;
+  };
+  // One transaction: the rows and the run's progress that counts them commit together.
+  auto attempt = [&](std::span<const ScanRecord> s, std::span<const DetectionRecord> d,
+                     std::string& error) {
+    SensorWritten w;
+    const bool ok = in_transaction(*conn_, error, [&] {
+      const SensorWritten ws = write_scans(*conn_, s);
+      const SensorWritten wd = write_detections(*conn_, d);
+      w = {ws.scans, ws.points, wd.detections, ws.duplicates + wd.duplicates};
+      record_run_progress(*conn_, w.scans, false);
+    });
+    if (ok) count(w);
+    return ok;
+  };
+  std::string error;
+  if (attempt(scans, detections, error)) return;
+  const std::size_t rows = scans.size() + detections.size();
+  if (rows > 1) {
+    spdlog::warn("outbox: a batch of {} sensor rows was refused ({}); storing them one by one",
+                 rows, error);
+  }
+  // Row by row, so that only the refused rows are lost and counted.
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    if (rows > 1 && attempt(scans.subspan(i, 1), {}, error)) continue;
+    spdlog::error("outbox: scan {} of robot {} refused: {}", scans[i].scan_seq, scans[i].robot_id,
+                  error);
+    std::lock_guard lock(mutex_);
+    ++counters_.rejected_rows;
+    ++counters_.rejected_scans;
+  }
+  for (std::size_t i = 0; i < detections.size(); ++i) {
+    if (rows > 1 && attempt({}, detections.subspan(i, 1), error)) continue;
+    spdlog::error("outbox: detection of frame {} of robot {} refused: {}", detections[i].frame_seq,
+                  detections[i].robot_id, error);
+    std::lock_guard lock(mutex_);
+    ++counters_.rejected_rows;
+  }
+}
+
+void Outbox::record_run_progress(db::Connection& conn, std::int64_t scans_now, bool stopped,
+                                 std::int64_t left) {
+  if (!options_.run) return;
+  HostRunProgress p;
+  {
+    std::lock_guard lock(mutex_);
+    p.scans_assigned_upto = scans_assigned_upto_;
+    p.scans_written = counters_.scans_written + scans_now;
+    p.scans_dropped = counters_.dropped_scans + counters_.rejected_scans + left;
+    p.commands_written = counters_.commands_written;
+  }
+  p.stopped = stopped;
+  record_progress(conn, *options_.run, p);
+}
+
+void Outbox::finish_run() {
+  std::int64_t left = 0;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& q : scans_) {
+      if (q.record.robot_id == options_.run->robot_id) ++left;
+    }
+  }
+  std::string error = "database unreachable";
+  try {
+    if (ensure_connection() &&
+        in_transaction(*conn_, error, [&] { record_run_progress(*conn_, 0, true, left); })) {
+      std::lock_guard lock(mutex_);
+      counters_.run_stopped = true;
+      spdlog::info("outbox: host run {} stopped: {} scans written, {} dropped, {} commands",
+                   options_.run->run_id, counters_.scans_written,
+                   counters_.dropped_scans + counters_.rejected_scans + left,
+                   counters_.commands_written);
+      return;
+    }
+  } catch (const db::DbError& e) {
+    error = e.what();
+  }
+  spdlog::warn("outbox: host run {} not recorded as stopped ({}); it shows as unclean",
+               options_.run->run_id, error);
+}
+
+Outbox::SensorWritten Outbox::write_scans(db::Connection& conn, std::span<const ScanRecord> rows) {
+  if (rows.empty()) return {};
   db::StagedCopy staged(conn, "laser_scans", "outbox_scans",
                         "robot_id, scan_seq, sensor_time_ms, host_time, start_step, end_step, "
                         "angle_min_rad, angle_step_rad, ranges_mm, intensities",
@@ -318,14 +414,12 @@ void Outbox::write_scans(db::Connection& conn, const std::vector<ScanRecord>& ro
                      "unnest(s.ranges_mm) WITH ORDINALITY AS r(v, i) ON CONFLICT DO NOTHING")
                  .affected_rows();
   }
-  std::lock_guard lock(mutex_);
-  counters_.scans_written += inserted;
-  counters_.points_written += points;
-  counters_.duplicates_skipped += static_cast<std::int64_t>(rows.size()) - inserted;
+  return {inserted, points, 0, static_cast<std::int64_t>(rows.size()) - inserted};
 }
 
-void Outbox::write_detections(db::Connection& conn, const std::vector<DetectionRecord>& rows) {
-  if (rows.empty()) return;
+Outbox::SensorWritten Outbox::write_detections(db::Connection& conn,
+                                               std::span<const DetectionRecord> rows) {
+  if (rows.empty()) return {};
   db::StagedCopy staged(conn, "detections", "outbox_detections",
                         "robot_id, frame_seq, kind, idx, \"time\", box_x, box_y, box_w, box_h, "
                         "corners, score, inliers",
@@ -362,9 +456,7 @@ void Outbox::write_detections(db::Connection& conn, const std::vector<DetectionR
     copy.end_row();
   }
   const std::int64_t inserted = staged.finish();
-  std::lock_guard lock(mutex_);
-  counters_.detections_written += inserted;
-  counters_.duplicates_skipped += static_cast<std::int64_t>(rows.size()) - inserted;
+  return {0, 0, inserted, static_cast<std::int64_t>(rows.size()) - inserted};
 }
 
 }  // namespace relay::outbox

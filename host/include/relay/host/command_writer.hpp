@@ -19,12 +19,15 @@ struct CommandWriterOptions {
   std::chrono::milliseconds refresh_period{150};
 };
 
-// Turns decisions into command rows: per-robot strictly increasing seq (continuing from what
-// the database already holds, so it survives restarts), expires_at = issued_at + ttl, and the
-// rule that produced it. A row is issued when the decision changes or the lease needs refreshing.
+// The longest `rule` the commands table takes (schema 006); longer explanations are cut.
+inline constexpr std::size_t kMaxRuleBytes = 200;
+
+// Turns decisions into command rows: expires_at = issued_at + ttl, and the rule that produced
+// it. A row is issued when the decision changes or the lease needs refreshing. Seqs are not
+// ours to choose: the database assigns them when the outbox stores the row.
 class CommandWriter {
  public:
-  CommandWriter(outbox::Outbox& outbox, CommandWriterOptions options, std::int64_t last_seq);
+  CommandWriter(outbox::Outbox& outbox, CommandWriterOptions options);
 
   // Returns true when a command row was queued. `rule_text` overrides the decision's own
   // explanation in the row's `rule` column (e.g. the fusion policy's fuller account).
@@ -32,14 +35,12 @@ class CommandWriter {
              const std::optional<std::string>& rule_text = std::nullopt);
 
   std::int64_t issued() const { return issued_; }
-  std::int64_t last_seq() const { return seq_; }
   // Commands issued per rule id, for the summary ("avoidance actions taken").
   const std::map<std::string, std::int64_t>& by_rule() const { return by_rule_; }
 
  private:
   outbox::Outbox& outbox_;
   CommandWriterOptions options_;
-  std::int64_t seq_;
   std::int64_t issued_ = 0;
   std::optional<MovementMode> last_mode_;
   double last_speed_ = 0.0;

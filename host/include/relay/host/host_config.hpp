@@ -22,9 +22,20 @@ struct HostConfig {
   HostDaemonOptions daemon;
   outbox::OutboxOptions outbox;
   CameraConfig camera;
+  // signing.key_file, resolved against the config file's directory; absent: commands unsigned.
+  std::optional<std::filesystem::path> signing_key_file;
+  // limits.max_speed_mps: the robot's limit (relay-lower's default), which platform.speed_mps
+  // must not exceed, or every motion command would be rejected.
+  double max_speed_mps = 0.6;
 };
 
-// Reads a JSON config file (unknown keys and bad values are cli::UsageError naming the key).
+// Reads a JSON config file (unknown keys and bad values are cli::UsageError naming the key),
+// then check_host_config.
 HostConfig load_host_config(const std::filesystem::path& file);
+
+// The checks across keys, each a cli::UsageError naming the keys: commands.refresh_ms below
+// commands.ttl_ms (else leases lapse between refreshes), platform.speed_mps above 0 and at most
+// limits.max_speed_mps.
+void check_host_config(const HostConfig& config);
 
 }  // namespace relay::host

@@ -20,9 +20,9 @@ struct HostDaemonOptions {
   decision::PolicyKind policy = decision::PolicyKind::kPaper;
   decision::PlatformConfig platform;
   CommandWriterOptions commands;
-  // Highest seqs already in the database (commands and scans), so both continue after restarts.
-  std::int64_t last_command_seq = 0;
-  std::int64_t last_scan_seq = 0;
+  // The run's first scan seq (start_host_run): after every seq an earlier run stored or
+  // assigned, so a restart never reuses one.
+  std::int64_t first_scan_seq = 1;
 };
 
 struct HostCounters {
@@ -63,7 +63,7 @@ class HostDaemon {
   std::unique_ptr<decision::AvoidancePolicy> policy_;
   CommandWriter writer_;
   DecisionFilter filter_;
-  std::int64_t scan_seq_;
+  std::int64_t scan_seq_;  // the last scan seq assigned in this run
   HostCounters counters_;
 };
 

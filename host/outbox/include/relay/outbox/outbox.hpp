@@ -5,12 +5,18 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "relay/db/connection.hpp"
+#include "relay/outbox/host_run.hpp"
 #include "relay/outbox/records.hpp"
+#include "relay/signing/command_signature.hpp"
 
 namespace relay::outbox {
 
@@ -29,10 +35,19 @@ struct OutboxOptions {
   std::size_t max_commands = 1000;
   // Also store every scan in the paper's per-point table laser_points.
   bool paper_points = false;
+  // The run this outbox writes for (start_host_run). With it, commands carry (run id, host_ref)
+  // so a retried batch stores nothing twice, every sensor transaction records the run's
+  // progress, and a clean stop marks the run stopped. Without it (tests of other parts) a
+  // command batch whose commit reply was lost would be stored again.
+  std::optional<HostRun> run;
+  // Signs every command in the form it is stored; null: commands are stored unsigned.
+  std::shared_ptr<const signing::CommandSigner> signer;
   db::BackoffPolicy reconnect{std::chrono::milliseconds(100), std::chrono::milliseconds(2000), 2.0,
                               1};
 };
 
+// Rows count as written once their transaction has committed, never before: a transaction that
+// fails at COMMIT is retried, and its rows must not be counted twice.
 struct OutboxCounters {
   std::int64_t commands_written = 0;
   std::int64_t scans_written = 0;
@@ -42,17 +57,20 @@ struct OutboxCounters {
   std::int64_t dropped_commands = 0;
   std::int64_t dropped_scans = 0;
   std::int64_t dropped_detections = 0;
-  std::int64_t rejected_rows = 0;  // refused by the server as data errors, logged
+  std::int64_t rejected_rows = 0;   // refused by the server as data errors, logged
+  std::int64_t rejected_scans = 0;  // the scans among rejected_rows
   std::int64_t transactions = 0;
   std::int64_t connection_failures = 0;
   std::size_t queued = 0;
+  bool run_stopped = false;  // the clean stop is recorded in host_runs
 };
 
 // The host's only path to the database. Producers (the laser and camera loops) push rows and
-// never wait; one writer thread batches them with COPY into staging tables and moves them into
-// the real tables with `ON CONFLICT DO NOTHING`, so a batch retried after a lost commit reply
-// stores nothing twice. Commands go first, in a transaction of their own, and wake the writer
-// at once: their latency is the robot's reaction time.
+// never wait; one writer thread batches them. Sensor rows go with COPY into staging tables and
+// from there into the real tables with `ON CONFLICT DO NOTHING`; commands go through the
+// database's seq allocation (issue_commands). Either way a batch retried after a lost commit
+// reply stores nothing twice. Commands go first, in a transaction of their own, and wake the
+// writer at once: their latency is the robot's reaction time.
 class Outbox {
  public:
   explicit Outbox(OutboxOptions options);
@@ -61,10 +79,12 @@ class Outbox {
   Outbox& operator=(const Outbox&) = delete;
 
   void start();
-  // Stops accepting, writes what is queued for at most `drain`, then joins the writer.
+  // Stops accepting, writes what is queued for at most `drain`, records the run as stopped
+  // (rows still queued count as dropped), then joins the writer.
   void stop(std::chrono::milliseconds drain = std::chrono::milliseconds(3000));
 
   // Non-blocking. False when the row displaced an older one because of the memory bound.
+  // A command's host_ref is assigned here.
   bool push(ScanRecord scan);
   bool push(DetectionRecord detection);
   bool push(CommandRecord command);
@@ -85,14 +105,26 @@ class Outbox {
     T record;
   };
 
+  // What a sensor transaction stored.
+  struct SensorWritten {
+    std::int64_t scans = 0, points = 0, detections = 0, duplicates = 0;
+  };
+
   void run();
   // Under the lock: drops the oldest sensor row when the bound is reached; false if it did.
   bool make_room_for_sensor_row();
   bool take(Batch& batch, bool commands_only);
   void commit(const Batch& batch);
-  void write_commands(db::Connection& conn, const std::vector<CommandRecord>& rows);
-  void write_scans(db::Connection& conn, const std::vector<ScanRecord>& rows);
-  void write_detections(db::Connection& conn, const std::vector<DetectionRecord>& rows);
+  void write_commands(const std::vector<CommandRecord>& rows);
+  void write_sensors(std::span<const ScanRecord> scans,
+                     std::span<const DetectionRecord> detections);
+  SensorWritten write_scans(db::Connection& conn, std::span<const ScanRecord> rows);
+  SensorWritten write_detections(db::Connection& conn, std::span<const DetectionRecord> rows);
+  // host_run_progress in the current transaction; `scans_now` are stored by it, `left` scans
+  // will never be (a stop with rows still queued).
+  void record_run_progress(db::Connection& conn, std::int64_t scans_now, bool stopped,
+                           std::int64_t left = 0);
+  void finish_run();
   void forget(const Batch& batch);
   bool ensure_connection();
 
@@ -103,6 +135,8 @@ class Outbox {
   std::deque<Queued<ScanRecord>> scans_;
   std::deque<Queued<DetectionRecord>> detections_;
   std::uint64_t next_id_ = 1;
+  std::int64_t next_host_ref_ = 1;
+  std::int64_t scans_assigned_upto_ = 0;  // highest scan seq of the run pushed so far
   OutboxCounters counters_;
   bool stopping_ = false;
   std::chrono::steady_clock::time_point drain_deadline_{};

@@ -37,9 +37,13 @@ struct DetectionRecord {
   std::optional<std::int32_t> inliers;
 };
 
-// One command row; seq is allocated by the writer before it enters the outbox.
+// One command row. Its seq is left to the database, which assigns it when the outbox stores the
+// row (reserve_command_seq), so no writer's seqs can contradict another's commit order.
 struct CommandRecord {
   Command command;
+  // Set by Outbox::push: the run's count of commands queued so far. With the run id it names the
+  // command across attempts, so a batch sent again after a lost commit reply stores nothing twice.
+  std::int64_t host_ref = 0;
 };
 
 }  // namespace relay::outbox

@@ -1,0 +1,34 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "relay/db/connection.hpp"
+#include "relay/outbox/host_run.hpp"
+#include "relay/outbox/records.hpp"
+#include "relay/signing/command_signature.hpp"
+
+namespace relay::outbox {
+
+struct IssuedCommands {
+  std::int64_t written = 0;
+  std::int64_t duplicates = 0;  // stored by an earlier attempt whose commit reply was lost
+};
+
+// Stores commands the only way a writer may: inside the caller's transaction it reserves one
+// block of seqs per robot (reserve_command_seq, whose lock on the robot's sequence row lasts
+// until the commit, so commands commit in seq order whatever other writers do), gives the
+// commands their seqs in queue order, signs each in the form the database stores (as_stored)
+// when a signer is given, and stores it with issue_command. With a run, each command carries
+// (run id, host_ref) and one that an earlier attempt already stored is not stored again.
+IssuedCommands issue_commands(db::Connection& conn, std::span<const CommandRecord> commands,
+                              const std::optional<HostRun>& run,
+                              const signing::CommandSigner* signer);
+
+// issue_command's parameters for a command in stored form: NaN or absent numbers, an empty mode,
+// and an unsigned command's key id and signature go as NULL; the signature as bytea hex text.
+db::Params issue_command_params(const Command& stored, std::optional<std::int64_t> host_run,
+                                std::optional<std::int64_t> host_ref);
+
+}  // namespace relay::outbox
