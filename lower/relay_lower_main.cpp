@@ -29,6 +29,10 @@ int run(int argc, char** argv) {
       "can", po::value<std::string>(), "CAN bus: socketcan:IFACE or slcan:DEVICE[@BITRATE]")(
       "poll-ms", po::value<int>(), "poll period in ms (overrides the config)")(
       "no-notify", "poll only, as the paper does (no LISTEN)")(
+      "trusted-key", po::value<std::vector<std::string>>()->composing(),
+      "a public key file (KEY_ID.pub) whose signatures the robot obeys, besides "
+      "signing.trusted_keys (repeatable)")(
+      "no-signatures", "run unsigned commands too (signing.require_signatures false)")(
       "duration-s", po::value<double>(), "stop after this many seconds (demos, tests)");
   const std::optional<po::variables_map> parsed =
       cli::parse_command(options, std::vector<std::string>(argv + 1, argv + argc));
@@ -47,6 +51,18 @@ int run(int argc, char** argv) {
     config.poll_period = std::chrono::milliseconds(ms);
   }
   if (vm.count("no-notify")) config.notify = false;
+  if (vm.count("trusted-key")) {
+    for (const std::string& file : vm["trusted-key"].as<std::vector<std::string>>()) {
+      config.signing.trusted_keys.emplace_back(file);
+    }
+  }
+  if (vm.count("no-signatures")) config.signing.require_signatures = false;
+  lower::SigningPolicy signing = lower::load_signing_policy(config.signing);
+  if (!signing.require_signatures) {
+    spdlog::warn(
+        "signatures are not required (signing.require_signatures false): unsigned command rows "
+        "move this robot, so anyone who can write to the database can drive it");
+  }
 
   boost::asio::io_context io;
   std::unique_ptr<can::CanTransport> transport;
@@ -66,15 +82,16 @@ int run(int argc, char** argv) {
 
   lower::LowerDaemonOptions daemon_options;
   daemon_options.robot_id = config.robot_id;
-  daemon_options.dsn = db::resolve_dsn(config.db);
+  daemon_options.dsn = db::resolve_dsn(config.db, db::LoginKind::kRobot, config.robot_id);
   daemon_options.poll_period = config.poll_period;
   daemon_options.notify = config.notify;
   daemon_options.db_timeout = config.db_timeout;
   daemon_options.feedback_period = config.feedback_period;
-  lower::LowerDaemon daemon(io, daemon_options,
-                            lower::CommandValidator(config.robot_id, config.limits,
-                                                    mecanum::MecanumKinematics(config.platform)),
-                            output);
+  lower::LowerDaemon daemon(
+      io, daemon_options,
+      lower::CommandValidator(config.robot_id, config.limits,
+                              mecanum::MecanumKinematics(config.platform), std::move(signing)),
+      output);
 
   auto wheel_of = [&](std::uint8_t node) {
     for (std::size_t i = 0; i < config.node_ids.size(); ++i) {
@@ -124,7 +141,7 @@ int run(int argc, char** argv) {
         });
       });
   io.run();
-  const lower::LowerCounters& c = daemon.counters();
+  const lower::LowerCounters c = daemon.counters();
   std::cout << "relay-lower: polls " << c.polls << ", notifications " << c.notifications
             << ", executed " << c.executed << ", rejected " << c.rejected << ", superseded "
             << c.superseded << ", expired " << c.expired << ", watchdog stops " << c.watchdog_stops

@@ -1,13 +1,79 @@
 #include "relay/lower/lower_config.hpp"
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "relay/cli/cli.hpp"
 #include "relay/cli/json_config.hpp"
+#include "relay/signing/key_files.hpp"
 
 namespace relay::lower {
 
+namespace {
+
+constexpr const char* kTrustedKeys = "config key \"signing.trusted_keys\": ";
+
+nlohmann::json read_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw cli::UsageError("config " + file.string() + ": cannot be read");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw cli::UsageError("config " + file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+// signing.trusted_keys is a list of strings, which cli::JsonConfig has no getter for: it is
+// taken out of the document here, and the rest of "signing" is read the usual way.
+std::vector<std::filesystem::path> take_trusted_keys(nlohmann::json& root,
+                                                     const std::filesystem::path& file) {
+  std::vector<std::filesystem::path> keys;
+  if (!root.is_object()) return keys;  // JsonConfig reports it
+  const auto signing = root.find("signing");
+  if (signing == root.end() || !signing->is_object()) return keys;
+  const auto list = signing->find("trusted_keys");
+  if (list == signing->end()) return keys;
+  if (!list->is_array())
+    throw cli::UsageError(std::string(kTrustedKeys) + "expected a list of files");
+  const std::filesystem::path base = file.parent_path();
+  for (const auto& item : *list) {
+    if (!item.is_string() || item.get<std::string>().empty()) {
+      throw cli::UsageError(std::string(kTrustedKeys) + "expected a list of files");
+    }
+    const std::filesystem::path p = item.get<std::string>();
+    keys.push_back(p.is_absolute() ? p : base / p);
+  }
+  signing->erase(list);
+  return keys;
+}
+
+}  // namespace
+
+SigningPolicy load_signing_policy(const SigningConfig& signing) {
+  SigningPolicy policy;
+  policy.require_signatures = signing.require_signatures;
+  policy.allow_unsigned_stop = signing.allow_unsigned_stop;
+  for (const std::filesystem::path& file : signing.trusted_keys) {
+    try {
+      auto [key_id, key] = signing::load_public_key(file);
+      policy.verifier.add_key(std::move(key_id), key);
+    } catch (const std::exception& e) {
+      throw cli::UsageError(std::string(kTrustedKeys) + e.what());
+    }
+  }
+  if (policy.require_signatures && policy.verifier.empty()) {
+    throw cli::UsageError(
+        "signing.trusted_keys is empty: list the host's public keys (relay-keys generate), or "
+        "set signing.require_signatures to false to run unsigned commands");
+  }
+  return policy;
+}
+
 LowerConfig load_lower_config(const std::filesystem::path& file) {
   LowerConfig c;
-  cli::JsonConfig j = cli::JsonConfig::from_file(file);
+  nlohmann::json root = read_json(file);
+  c.signing.trusted_keys = take_trusted_keys(root, file);
+  cli::JsonConfig j(std::move(root));
   c.robot_id = j.get_int("robot_id", c.robot_id, 0, 2147483647);
   if (j.has("db")) c.db = j.get_string("db", "");
   c.poll_period = std::chrono::milliseconds(
@@ -48,7 +114,19 @@ LowerConfig load_lower_config(const std::filesystem::path& file) {
   c.platform.max_motor_rpm =
       platform.get_double("max_motor_rpm", c.platform.max_motor_rpm, 1, 100000);
   platform.finish();
+
+  cli::JsonConfig signing = j.section("signing");
+  c.signing.require_signatures =
+      signing.get_bool("require_signatures", c.signing.require_signatures);
+  c.signing.allow_unsigned_stop =
+      signing.get_bool("allow_unsigned_stop", c.signing.allow_unsigned_stop);
+  signing.finish();
   j.finish();
+  // Every key file is read now, so a bad one is a configuration error at start. The empty
+  // check waits for the command line, which may add --trusted-key files.
+  SigningConfig files_only = c.signing;
+  files_only.require_signatures = false;
+  load_signing_policy(files_only);
   return c;
 }
 

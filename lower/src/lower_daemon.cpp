@@ -3,10 +3,15 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio/post.hpp>
 #include <stdexcept>
 
+#include "relay/cli/cli.hpp"
 #include "relay/db/command_sql.hpp"
+#include "relay/lower/checked_time.hpp"
+#include "relay/lower/login_check.hpp"
+#include "relay/lower/number_text.hpp"
 #include "relay/shared/time_text.hpp"
 
 namespace relay::lower {
@@ -22,6 +27,13 @@ TimePoint system_now() {
   return now_us();
 }
 
+std::string signing_summary(const SigningPolicy& s) {
+  std::string out = s.require_signatures ? "signatures required" : "UNSIGNED commands accepted";
+  out += " (" + std::to_string(s.verifier.size()) + " trusted key(s)";
+  if (s.allow_unsigned_stop) out += ", unsigned stops allowed";
+  return out + ")";
+}
+
 }  // namespace
 
 LowerDaemon::LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options,
@@ -33,6 +45,7 @@ LowerDaemon::LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options
       poll_timer_(io),
       watchdog_timer_(io),
       feedback_timer_(io),
+      sweep_timer_(io),
       odometry_(validator_.kinematics()),
       last_db_ok_(std::chrono::steady_clock::now()),
       robot_payload_(std::to_string(options_.robot_id)) {}
@@ -44,13 +57,12 @@ LowerDaemon::~LowerDaemon() {
 void LowerDaemon::start() {
   running_ = true;
   if (!records_) records_.emplace(options_.dsn, options_.robot_id);
-  record_event(
-      "started",
-      options_.notify
-          ? "polling every " + std::to_string(options_.poll_period.count()) + " ms, woken by NOTIFY"
-          : "polling every " + std::to_string(options_.poll_period.count()) + " ms, NOTIFY off");
+  record_event("started", "polling every " + std::to_string(options_.poll_period.count()) +
+                              (options_.notify ? " ms, woken by NOTIFY; " : " ms, NOTIFY off; ") +
+                              signing_summary(validator_.signing()));
   last_db_ok_ = std::chrono::steady_clock::now();
   schedule_poll(std::chrono::milliseconds(0));
+  schedule_sweep();
   on_watchdog();
   if (options_.feedback_period.count() > 0) flush_feedback();
 }
@@ -61,6 +73,7 @@ void LowerDaemon::stop() {
   poll_timer_.cancel();
   watchdog_timer_.cancel();
   feedback_timer_.cancel();
+  sweep_timer_.cancel();
   if (notify_socket_) {
     notify_socket_->cancel();
     notify_socket_->close();
@@ -73,7 +86,22 @@ void LowerDaemon::stop() {
                               std::to_string(counters_.rejected) + ", watchdog stops " +
                               std::to_string(counters_.watchdog_stops));
   // The wheels are stopped already; what the robot did is stored before it goes.
+  if (records_) {
+    records_->flush(std::chrono::milliseconds(2000));
+    const RecordWriterStats stats = records_->stats();
+    superseded_stored_ += stats.superseded_rows + stats.late_rows;
+  }
   records_.reset();
+}
+
+LowerCounters LowerDaemon::counters() const {
+  LowerCounters c = counters_;
+  c.superseded += superseded_stored_;
+  if (records_) {
+    const RecordWriterStats stats = records_->stats();
+    c.superseded += stats.superseded_rows + stats.late_rows;
+  }
+  return c;
 }
 
 void LowerDaemon::schedule_poll(std::chrono::milliseconds delay) {
@@ -85,19 +113,38 @@ void LowerDaemon::schedule_poll(std::chrono::milliseconds delay) {
   });
 }
 
+void LowerDaemon::check_login() {
+  const LoginCheck check = lower::check_login(*conn_);
+  if (const std::optional<std::string> refusal = login_refusal(check, options_.robot_id)) {
+    drop_connection(*refusal);
+    throw cli::UsageError(*refusal);
+  }
+  if (!check.mapped_robot && !login_warned_) {
+    login_warned_ = true;
+    spdlog::warn(
+        "login {0} is no robot's login and bypasses row-level security: it could read and ack "
+        "any robot's commands; give robot {1} a login of its own (relay-db add-login robot NAME "
+        "--robot {1})",
+        check.login, options_.robot_id);
+  }
+}
+
 bool LowerDaemon::ensure_connected() {
   if (store_ && conn_ && conn_->ok()) return true;
   try {
     conn_.emplace(options_.dsn);
+    check_login();
     store_.emplace(*conn_, options_.robot_id);
     const std::int64_t acked = store_->last_handled_seq();
-    if (acked > last_seq_) last_seq_ = acked;
+    if (!cursor_) cursor_.emplace(acked);
+    cursor_->raise_floor(acked);
     if (options_.notify) {
       conn_->listen(db::kCommandsChannel);
       arm_notify();
     }
     spdlog::info("connected to {} as {}; last handled seq {}", conn_->redacted_dsn(), conn_->user(),
-                 last_seq_);
+                 cursor_->floor());
+    queue_sweep();
     return true;
   } catch (const db::DbError& e) {
     if (e.sqlstate() == kUndefinedTable || e.sqlstate() == kUndefinedColumn) {
@@ -170,18 +217,16 @@ void LowerDaemon::poll() {
   if (!ensure_connected()) return;
   try {
     flush_acks();
-    FetchedCommands fetched = store_->fetch_after(last_seq_);
-    const TimePoint received_at = system_now();
-    last_db_ok_ = std::chrono::steady_clock::now();
-    if (stopped_for_db_) {
-      spdlog::info("database reachable again");
-      record_event("database_back", "wheels move again on the next valid command");
-      stopped_for_db_ = false;
-    }
-    if (!fetched.rows.empty()) {
-      handle_plan(plan_poll(validator_, fetched.rows, last_seq_, fetched.db_now), received_at,
-                  fetched.db_now);
-      flush_acks();
+    const bool more = read_commands();
+    flush_acks();
+    if (more && !continuation_posted_) {
+      // The next turn at once, not after a poll period, but after whatever else the loop holds
+      // (CAN frames, the heartbeat, the watchdog).
+      continuation_posted_ = true;
+      boost::asio::post(io_, [this] {
+        continuation_posted_ = false;
+        if (running_) poll();
+      });
     }
     // A notification that arrived while this poll ran may announce a commit the fetch did not
     // see yet: drain_notifications() polls again for it rather than dropping it.
@@ -196,9 +241,77 @@ void LowerDaemon::poll() {
   }
 }
 
-void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db_now) {
-  for (const PlannedAck& a : plan.acks) {
-    pending_acks_.push_back({a.seq, a.status, a.reason, received_at, std::nullopt});
+bool LowerDaemon::read_commands() {
+  int budget = std::max(options_.rows_per_turn, options_.fetch_limit);
+  while (true) {
+    FetchedCommands fetched =
+        store_->fetch(cursor_->floor(), cursor_->handled(), options_.fetch_limit);
+    const TimePoint received_at = system_now();
+    last_db_ok_ = std::chrono::steady_clock::now();
+    if (stopped_for_db_) {
+      spdlog::info("database reachable again");
+      record_event("database_back", "wheels move again on the next valid command");
+      stopped_for_db_ = false;
+    }
+    BatchPlan plan = plan_batch(validator_, fetched.rows, cursor_->floor(), fetched.db_now);
+    const bool more =
+        cursor_->record_batch(fetched.rows, plan.execute.has_value(), options_.fetch_limit);
+    handle_plan(std::move(plan), received_at, fetched.db_now);
+    budget -= static_cast<int>(fetched.rows.size());
+    if (!more || budget <= 0) return more;
+  }
+}
+
+void LowerDaemon::handle_plan(BatchPlan plan, TimePoint received_at, TimePoint db_now) {
+  // The command first: the acks only wait in memory for the record writer.
+  std::optional<AckRow> executed_ack;
+  if (plan.execute) {
+    const AcceptedCommand& cmd = *plan.execute;
+    const std::int64_t seq = cmd.command.seq;
+    if (cmd.fault_reset) {
+      // The wheels stay stopped; the ack waits for the drives' answer and goes out with the
+      // next poll's acks.
+      lease_deadline_.reset();
+      output_.stop();
+      resets_pending_.insert(seq);
+      output_.reset_faults([this, seq, received_at](bool ok, std::string detail) {
+        pending_acks_.push_back(AckRow{seq, ok ? AckStatus::kExecuted : AckStatus::kRejected,
+                                       ok ? detail : "fault reset failed: " + detail, received_at,
+                                       ok ? std::optional(system_now()) : std::nullopt});
+        resets_pending_.erase(seq);
+        if (ok) {
+          ++counters_.executed;
+        } else {
+          ++counters_.rejected;
+        }
+        spdlog::info("seq {} fault reset: {}", seq, ok ? "drives re-enabled" : detail);
+        record_event("fault_reset", "seq " + std::to_string(seq) + ": " +
+                                        (ok ? std::string("drives re-enabled") : detail));
+      });
+    } else if (!output_.set_motor_rpm(cmd.motor_rpm)) {
+      ++counters_.rejected;
+      executed_ack = AckRow{seq, AckStatus::kRejected, "drives cannot move: " + output_.status(),
+                            received_at, std::nullopt};
+      spdlog::warn("seq {} not executed: {}", seq, output_.status());
+    } else {
+      const TimePoint executed_at = system_now();
+      ++counters_.executed;
+      // The lease runs on the robot's steady clock, measured from the database's clock, so
+      // clock offsets between robot, host and database do not stretch or cut it; clamped and
+      // checked, so no row's times can make it longer than the longest lifetime accepted.
+      const auto max_lease =
+          std::chrono::duration_cast<std::chrono::microseconds>(validator_.limits().max_lifetime);
+      lease_deadline_ = deadline_after(std::chrono::steady_clock::now(),
+                                       lease_remaining(cmd.command.expires_at, db_now, max_lease));
+      lease_seq_ = seq;
+      std::string reason = cmd.scaled ? "scaled by " + format_number(cmd.scale_factor) +
+                                            " to respect the motor limit"
+                                      : "";
+      executed_ack = AckRow{seq, AckStatus::kExecuted, std::move(reason), received_at, executed_at};
+      spdlog::debug("seq {} executed: {} {}", seq, cmd.command.kind, cmd.command.mode_text);
+    }
+  }
+  for (PlannedAck& a : plan.acks) {
     switch (a.status) {
       case AckStatus::kRejected:
         ++counters_.rejected;
@@ -208,55 +321,39 @@ void LowerDaemon::handle_plan(PollPlan plan, TimePoint received_at, TimePoint db
         ++counters_.expired;
         break;
       case AckStatus::kSuperseded:
-        ++counters_.superseded;
-        break;
       case AckStatus::kExecuted:
         break;
     }
+    pending_acks_.push_back(
+        AckRow{a.seq, a.status, std::move(a.reason), received_at, std::nullopt});
   }
-  last_seq_ = plan.last_seq;
-  if (!plan.execute) return;
-  const AcceptedCommand& cmd = *plan.execute;
-  if (cmd.fault_reset) {
-    // The wheels stay stopped; the ack waits for the drives' answer and goes out with the next
-    // poll's acks.
-    lease_deadline_.reset();
-    output_.stop();
-    const std::int64_t seq = cmd.command.seq;
-    output_.reset_faults([this, seq, received_at](bool ok, std::string detail) {
-      pending_acks_.push_back({seq, ok ? AckStatus::kExecuted : AckStatus::kRejected,
-                               ok ? detail : "fault reset failed: " + detail, received_at,
-                               ok ? std::optional(system_now()) : std::nullopt});
-      if (ok) {
-        ++counters_.executed;
-      } else {
-        ++counters_.rejected;
-      }
-      spdlog::info("seq {} fault reset: {}", seq, ok ? "drives re-enabled" : detail);
-      record_event("fault_reset", "seq " + std::to_string(seq) + ": " +
-                                      (ok ? std::string("drives re-enabled") : detail));
-    });
-    return;
+  // After the individual acks (the writer keeps the order), so a range never pre-empts one.
+  if (plan.superseded) {
+    plan.superseded->received_at = received_at;
+    pending_acks_.push_back(std::move(*plan.superseded));
   }
-  if (!output_.set_motor_rpm(cmd.motor_rpm)) {
-    ++counters_.rejected;
-    pending_acks_.push_back({cmd.command.seq, AckStatus::kRejected,
-                             "drives cannot move: " + output_.status(), received_at, std::nullopt});
-    spdlog::warn("seq {} not executed: {}", cmd.command.seq, output_.status());
-    return;
-  }
-  const TimePoint executed_at = system_now();
-  ++counters_.executed;
-  // The lease runs on the robot's steady clock, measured from the database's clock, so clock
-  // offsets between robot, host and database do not stretch or cut it.
-  lease_deadline_ = std::chrono::steady_clock::now() + (cmd.command.expires_at - db_now);
-  lease_seq_ = cmd.command.seq;
-  std::string reason =
-      cmd.scaled ? "scaled by " + std::to_string(cmd.scale_factor) + " to respect the motor limit"
-                 : "";
-  pending_acks_.push_back(
-      {cmd.command.seq, AckStatus::kExecuted, std::move(reason), received_at, executed_at});
-  spdlog::debug("seq {} executed: {} {}", cmd.command.seq, cmd.command.kind, cmd.command.mode_text);
+  if (executed_ack) pending_acks_.push_back(std::move(*executed_ack));
+}
+
+void LowerDaemon::schedule_sweep() {
+  if (options_.late_row_sweep_period.count() <= 0) return;
+  sweep_timer_.expires_after(options_.late_row_sweep_period);
+  sweep_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || !running_) return;
+    if (store_) queue_sweep();
+    schedule_sweep();
+  });
+}
+
+void LowerDaemon::queue_sweep() {
+  if (!cursor_ || !records_) return;
+  // Every row at or below the floor has its ack queued before this (the writer keeps the
+  // order), except fault_resets still waiting for the drives.
+  std::int64_t upto = cursor_->floor();
+  if (!resets_pending_.empty()) upto = std::min(upto, *resets_pending_.begin() - 1);
+  if (upto <= 0) return;
+  flush_acks();
+  records_->add_acks({LateRowSweep{upto, options_.late_row_sweep_window}});
 }
 
 void LowerDaemon::flush_acks() {

@@ -41,6 +41,44 @@ std::int64_t drop_oldest_beyond(std::deque<Row>& queue, std::size_t bound) {
   return dropped;
 }
 
+void add_counts(AckCounts& total, const AckCounts& c) {
+  total.acks += c.acks;
+  total.superseded += c.superseded;
+  total.late += c.late;
+}
+
+// After the server refused a whole batch: each item alone, so one refused ack cannot hold back
+// the others. An item refused alone is stored with the database's clock (the refusal is the
+// robot's times: the schema refuses acks timed far in the database's future); a sweep refused
+// is left for the next one. Stored items leave `items` (and count into `counts`); a lost
+// connection rethrows with the rest still there.
+void store_one_by_one(CommandStore& store, std::vector<AckItem>& items, AckCounts& counts,
+                      std::int64_t& clock_refused) {
+  std::size_t done = 0;
+  try {
+    for (; done < items.size(); ++done) {
+      try {
+        add_counts(counts, store.write_ack(items[done], std::nullopt));
+      } catch (const db::ConnectionError&) {
+        throw;
+      } catch (const db::DbError& e) {
+        if (std::holds_alternative<LateRowSweep>(items[done])) {
+          spdlog::error("records: late-row sweep refused, left for the next one: {}", e.what());
+          continue;
+        }
+        spdlog::warn("records: ack refused, stored with the database's clock instead: {}",
+                     e.what());
+        add_counts(counts, store.write_ack(items[done], std::string(e.what())));
+        ++clock_refused;
+      }
+    }
+  } catch (...) {
+    items.erase(items.begin(), items.begin() + static_cast<std::ptrdiff_t>(done));
+    throw;
+  }
+  items.clear();
+}
+
 }  // namespace
 
 RecordWriter::RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options)
@@ -60,7 +98,7 @@ RecordWriter::~RecordWriter() {
   thread_.join();
 }
 
-void RecordWriter::add_acks(std::vector<AckRow> acks) {
+void RecordWriter::add_acks(std::vector<AckItem> acks) {
   if (acks.empty()) return;
   {
     std::lock_guard lock(mutex_);
@@ -121,7 +159,7 @@ void RecordWriter::run() {
              !events_.empty();
     });
     if (stop_) return;
-    std::vector<AckRow> acks = take_all(acks_);
+    std::vector<AckItem> acks = take_all(acks_);
     std::vector<FeedbackRow> feedback = take_all(feedback_);
     std::vector<OdometryRow> odometry = take_all(odometry_);
     std::vector<EventRow> events = take_all(events_);
@@ -129,7 +167,8 @@ void RecordWriter::run() {
     lock.unlock();
 
     std::optional<std::string> failure;
-    std::int64_t acks_stored = 0;
+    AckCounts acks_stored;
+    std::int64_t clock_refused = 0;
     std::int64_t feedback_stored = 0;
     std::int64_t feedback_refused = 0;
     std::int64_t odometry_stored = 0;
@@ -140,9 +179,16 @@ void RecordWriter::run() {
         conn.emplace(dsn_);
         store.emplace(*conn, robot_id_);
       }
-      store->write_acks(acks);
-      acks_stored = static_cast<std::int64_t>(acks.size());
-      acks.clear();
+      try {
+        acks_stored = store->write_acks(acks);
+        acks.clear();
+      } catch (const db::ConnectionError&) {
+        throw;
+      } catch (const db::DbError& e) {
+        spdlog::warn("records: {} ack item(s) refused as one batch, storing them one by one: {}",
+                     acks.size(), e.what());
+        store_one_by_one(*store, acks, acks_stored, clock_refused);
+      }
       // History batches: one the server refuses (a constraint, privileges) would block every
       // later row if retried, and history is not safety, so that batch goes. A stored batch
       // counts into `stored`, a refused one into feedback_refused; either way it is done with.
@@ -173,13 +219,21 @@ void RecordWriter::run() {
       store.reset();
       conn.reset();
     } catch (const db::DbError& e) {
-      // An ack the server refuses is retried: the robot must not lose one, and the error is
-      // logged every time so the misconfiguration is seen.
+      // Even alone and with the database's clock the server refused an ack (privileges, a
+      // login for another robot): retried, since the robot must not lose one, and logged every
+      // time so the misconfiguration is seen.
       failure = e.what();
     }
 
     lock.lock();
-    stats_.acks_written += acks_stored;
+    stats_.acks_written += acks_stored.acks;
+    stats_.superseded_rows += acks_stored.superseded;
+    stats_.late_rows += acks_stored.late;
+    stats_.acks_clock_refused += clock_refused;
+    if (acks_stored.late > 0) {
+      spdlog::warn("records: {} row(s) committed below seqs already handled, acked superseded",
+                   acks_stored.late);
+    }
     stats_.feedback_written += feedback_stored;
     stats_.feedback_dropped += feedback_refused;
     stats_.odometry_written += odometry_stored;

@@ -17,10 +17,6 @@ namespace relay::e2e {
 
 namespace {
 
-constexpr std::string_view kInsertSql =
-    "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps, rule) "
-    "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5, 'latency probe')";
-
 double micros_to_ms(std::int64_t us) {
   return static_cast<double>(us) / 1000.0;
 }
@@ -42,20 +38,20 @@ bool acked(db::Connection& conn, std::int32_t robot, std::int64_t seq) {
 std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
                                                           const CommandLatencyOptions& o) {
   if (o.count < 1) throw std::invalid_argument("measure_command_latency: count must be >= 1");
+  if (o.issuer == nullptr) throw std::invalid_argument("measure_command_latency: no issuer");
 
   std::map<std::int64_t, std::int64_t> commit_us;
+  std::int64_t first_seq = 0;
+  std::int64_t last_seq = 0;
   for (int i = 0; i < o.count; ++i) {
-    const std::int64_t seq = o.first_seq + i;
     const auto started = std::chrono::steady_clock::now();
-    {
-      db::Transaction tx(conn);
-      db::Params p;
-      p.add(o.robot_id).add(seq).add(static_cast<std::int64_t>(o.ttl.count()));
-      p.add(i % 2 == 0 ? "forward" : "backward").add(o.speed_mps);
-      conn.exec(kInsertSql, p);
-      tx.commit();
-    }
+    Command c = make_mode_command(o.robot_id, i % 2 == 0 ? "forward" : "backward", o.speed_mps,
+                                  o.ttl, TimePoint(std::chrono::microseconds(now_epoch_us())));
+    c.rule = "latency probe";
+    const std::int64_t seq = o.issuer->issue(conn, c);  // returns once COMMIT has
     commit_us[seq] = now_epoch_us();
+    if (i == 0) first_seq = seq;
+    last_seq = seq;
     std::this_thread::sleep_until(started + o.period);
     const auto deadline = std::chrono::steady_clock::now() + o.ack_timeout;
     while (!acked(conn, o.robot_id, seq) && std::chrono::steady_clock::now() < deadline) {
@@ -68,7 +64,7 @@ std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
       "(extract(epoch FROM received_at) * 1000000)::bigint, "
       "(extract(epoch FROM executed_at) * 1000000)::bigint, execute_latency_ms "
       "FROM command_latency WHERE robot_id = $1 AND seq BETWEEN $2 AND $3 ORDER BY seq",
-      db::Params().add(o.robot_id).add(o.first_seq).add(o.first_seq + o.count - 1));
+      db::Params().add(o.robot_id).add(first_seq).add(last_seq));
   std::vector<CommandLatencySample> samples;
   for (int i = 0; i < r.rows(); ++i) {
     CommandLatencySample s;

@@ -6,13 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "command_issuer.hpp"
 #include "relay/db/connection.hpp"
 
 namespace relay::e2e {
 
 struct CommandLatencyOptions {
   std::int32_t robot_id = 1;
-  std::int64_t first_seq = 1;
+  const CommandIssuer* issuer = nullptr;  // required: how the commands are signed and issued
   int count = 50;
   // One command per period; the next one waits for the previous ack as well, so each command
   // is alone in its poll and none is superseded (the figure is per command, not per batch).
@@ -34,7 +35,7 @@ struct CommandLatencySample {
   std::optional<double> issued_to_executed_ms;
 };
 
-// Inserts options.count mode commands (alternating forward/backward so every one changes the
+// Issues options.count mode commands (alternating forward/backward so every one changes the
 // targets sent on the bus) one by one, each in its own committed transaction, and reads back
 // what the robot acked. Rows are parameters; nothing is spliced into SQL.
 std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -107,10 +108,10 @@ std::int64_t count_rows(db::Connection& conn, const std::string& table) {
 class LowerEndToEnd : public ::testing::Test {
  protected:
   // Expects `seq` to be acked executed and the wheels to reach the mode's Table 1 speeds.
-  void expect_mode_reached(std::int64_t seq, MovementMode mode, double speed_mps,
+  void expect_mode_reached(MovementMode mode, double speed_mps,
                            const std::array<int, 4>& table1_signs) {
     const TimePoint since = now();
-    insert_mode_command(conn_, kRobot, seq, to_string(mode), speed_mps, milliseconds(3000));
+    const std::int64_t seq = rig_.issue_mode(conn_, to_string(mode), speed_mps, milliseconds(3000));
     const auto ack = wait_for_ack(conn_, kRobot, seq, kAckLimit);
     ASSERT_TRUE(ack) << "no ack for seq " << seq << "\n" << rig_.lower()->output();
     EXPECT_EQ(ack->status, "executed") << ack->reason;
@@ -133,12 +134,12 @@ TEST_F(LowerEndToEnd, ModeCommandsDriveAllFourWheelsWithTable1Signs) {
   rig_.start_simulator();
   rig_.start_lower();
 
-  expect_mode_reached(1, MovementMode::kLeft, 0.2, kLeftSigns);
-  expect_mode_reached(2, MovementMode::kClockwise, 0.2, kClockwiseSigns);
+  expect_mode_reached(MovementMode::kLeft, 0.2, kLeftSigns);
+  expect_mode_reached(MovementMode::kClockwise, 0.2, kClockwiseSigns);
 
   const TimePoint since = now();
-  insert_mode_command(conn_, kRobot, 3, "stop", std::nullopt, milliseconds(3000));
-  const auto ack = wait_for_ack(conn_, kRobot, 3, kAckLimit);
+  const std::int64_t stop = rig_.issue_mode(conn_, "stop", std::nullopt, milliseconds(3000));
+  const auto ack = wait_for_ack(conn_, kRobot, stop, kAckLimit);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "executed") << ack->reason;
   const WheelWait stopped =
@@ -155,29 +156,29 @@ TEST_F(LowerEndToEnd, EveryRowOfOneTransactionIsAckedExactlyOnce) {
   rig_.start_lower();
 
   const TimePoint since = now();
-  {
-    db::Transaction tx(conn_);
-    insert_mode_command(conn_, kRobot, 1, "forward", 0.1, milliseconds(3000));
-    insert_mode_command(conn_, kRobot, 2, "sideways", 0.1, milliseconds(3000));
-    // Valid in itself but already over when the robot reads it.
-    conn_.exec(
-        "INSERT INTO commands (robot_id, seq, issued_at, expires_at, kind, mode, speed_mps) "
-        "VALUES ($1, $2, clock_timestamp() - interval '2 s', clock_timestamp() - interval '1 s', "
-        "'mode', $3, $4)",
-        db::Params().add(kRobot).add(std::int64_t{3}).add("left").add(0.1));
-    insert_mode_command(conn_, kRobot, 4, "right", 0.15, milliseconds(3000));
-    insert_mode_command(conn_, kRobot, 5, "forward", 5.0, milliseconds(3000));
-    // A twist without wz: a missing component must not be read as zero.
-    conn_.exec(
-        "INSERT INTO commands (robot_id, seq, expires_at, kind, vx_mps, vy_mps) "
-        "VALUES ($1, $2, clock_timestamp() + interval '3 s', 'twist', $3, $4)",
-        db::Params().add(kRobot).add(std::int64_t{6}).add(0.1).add(0.0));
-    conn_.exec(
-        "INSERT INTO commands (robot_id, seq, expires_at, kind) "
-        "VALUES ($1, $2, clock_timestamp() + interval '3 s', $3)",
-        db::Params().add(kRobot).add(std::int64_t{7}).add("jump"));
-    tx.commit();
-  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto mode = [](std::string_view name, double speed) {
+    return make_mode_command(kRobot, name, speed, milliseconds(3000), now());
+  };
+  std::vector<Command> rows{mode("forward", 0.1), mode("sideways", 0.1)};
+  // Valid in itself but already over when the robot reads it.
+  rows.push_back(
+      make_mode_command(kRobot, "left", 0.1, milliseconds(1000), now() - milliseconds(2000)));
+  rows.push_back(mode("right", 0.15));
+  rows.push_back(mode("forward", 5.0));
+  // A twist without wz: a missing component must not be read as zero.
+  Command twist = mode("", 0.0);
+  twist.kind = "twist";
+  twist.speed_mps.reset();
+  twist.twist = {0.1, 0.0, nan};
+  rows.push_back(twist);
+  Command jump = mode("", 0.0);
+  jump.kind = "jump";
+  jump.speed_mps.reset();
+  rows.push_back(jump);
+  // All signed, in one transaction: newest first, the right turn (seq 4) is the newest valid
+  // row; everything older is superseded by it whatever it is, everything newer rejected.
+  ASSERT_EQ(rig_.issuer().issue_all(conn_, rows), 1);
 
   struct Expected {
     std::int64_t seq;
@@ -185,8 +186,8 @@ TEST_F(LowerEndToEnd, EveryRowOfOneTransactionIsAckedExactlyOnce) {
     const char* reason_part;
   };
   const std::vector<Expected> expected{
-      {1, "superseded", "seq 4"}, {2, "rejected", "sideways"},
-      {3, "expired", "expired"},  {4, "executed", ""},
+      {1, "superseded", "seq 4"}, {2, "superseded", "seq 4"},
+      {3, "superseded", "seq 4"}, {4, "executed", ""},
       {5, "rejected", "exceeds"}, {6, "rejected", "not a finite number"},
       {7, "rejected", "jump"},
   };
@@ -208,7 +209,7 @@ TEST_F(LowerEndToEnd, EveryRowOfOneTransactionIsAckedExactlyOnce) {
 
   EXPECT_EQ(rig_.stop_lower(), 0);
   const std::string out = rig_.lower()->output();
-  EXPECT_NE(out.find("executed 1, rejected 4, superseded 1, expired 1"), std::string::npos) << out;
+  EXPECT_NE(out.find("executed 1, rejected 3, superseded 3, expired 0"), std::string::npos) << out;
 }
 
 // Drives forward, lets the simulator break one drive, and checks what the robot made of it.
@@ -221,8 +222,8 @@ class DriveFaultEndToEnd : public LowerEndToEnd {
 
     const TimePoint since = now();
     // A long lease, so a stop before it ends comes from the fault, not from the lease.
-    insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9500));
-    const auto ack = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+    const std::int64_t seq = rig_.issue_mode(conn_, "forward", 0.2, milliseconds(9500));
+    const auto ack = wait_for_ack(conn_, kRobot, seq, kAckLimit);
     ASSERT_TRUE(ack) << rig_.lower()->output();
     ASSERT_EQ(ack->status, "executed") << ack->reason;
     const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
@@ -251,12 +252,12 @@ class DriveFaultEndToEnd : public LowerEndToEnd {
     for (int wheel : observable) {
       const auto& f = stopped.last[static_cast<std::size_t>(wheel - 1)];
       ASSERT_TRUE(f);
-      EXPECT_LT(f->time.time_since_epoch().count(), expires_at_us(conn_, 1))
+      EXPECT_LT(f->time.time_since_epoch().count(), expires_at_us(conn_, seq))
           << "wheel " << wheel << " stopped only when the lease ended";
     }
 
-    insert_mode_command(conn_, kRobot, 2, "forward", 0.2, milliseconds(3000));
-    const auto later = wait_for_ack(conn_, kRobot, 2, kAckLimit);
+    const std::int64_t next = rig_.issue_mode(conn_, "forward", 0.2, milliseconds(3000));
+    const auto later = wait_for_ack(conn_, kRobot, next, kAckLimit);
     ASSERT_TRUE(later);
     std::cout << "[ fault    ] wheel " << fault->wheel << " code 0x" << std::hex
               << fault->fault_code << std::dec << " \"" << fault->fault_text << "\"; next command "
@@ -284,18 +285,17 @@ TEST_F(DriveFaultEndToEnd, SilentDriveHeartbeatTimeoutStopsTheOthersAndRejects) 
   run_fault_scenario({"--silent", "3@4"}, 3, std::nullopt, "heartbeat");
 }
 
-void insert_fault_reset(db::Connection& conn, std::int64_t seq) {
-  conn.exec(
-      "INSERT INTO commands (robot_id, seq, expires_at, kind) "
-      "VALUES ($1, $2, clock_timestamp() + interval '3 s', 'fault_reset')",
-      db::Params().add(kRobot).add(seq));
+std::int64_t issue_fault_reset(db::Connection& conn, const LowerRig& rig) {
+  Command reset = make_mode_command(kRobot, "", std::nullopt, milliseconds(3000), now());
+  reset.kind = std::string(kCommandKindFaultReset);
+  return rig.issuer().issue(conn, reset);
 }
 
 TEST_F(LowerEndToEnd, UnpluggedAdapterStopsTheRobotAndAFaultResetReconnectsIt) {
   rig_.start_simulator();
   rig_.start_lower();
-  insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9500));
-  const auto first = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+  const std::int64_t first_seq = rig_.issue_mode(conn_, "forward", 0.2, milliseconds(9500));
+  const auto first = wait_for_ack(conn_, kRobot, first_seq, kAckLimit);
   ASSERT_TRUE(first);
   ASSERT_EQ(first->status, "executed") << first->reason;
 
@@ -306,28 +306,26 @@ TEST_F(LowerEndToEnd, UnpluggedAdapterStopsTheRobotAndAFaultResetReconnectsIt) {
   std::this_thread::sleep_for(milliseconds(500));
   ASSERT_TRUE(rig_.lower()->running()) << rig_.lower()->output();
 
-  insert_mode_command(conn_, kRobot, 2, "forward", 0.2, milliseconds(3000));
-  auto ack = wait_for_ack(conn_, kRobot, 2, kAckLimit);
+  auto ack = wait_for_ack(conn_, kRobot, rig_.issue_mode(conn_, "forward", 0.2, milliseconds(3000)),
+                          kAckLimit);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "rejected");
   EXPECT_NE(ack->reason.find("transport"), std::string::npos) << ack->reason;
 
   // A reset while the adapter is still missing says why it failed.
-  insert_fault_reset(conn_, 3);
-  ack = wait_for_ack(conn_, kRobot, 3, kAckLimit);
+  ack = wait_for_ack(conn_, kRobot, issue_fault_reset(conn_, rig_), kAckLimit);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "rejected");
   EXPECT_NE(ack->reason.find("cannot reopen"), std::string::npos) << ack->reason;
 
   // Plugged in again: the next reset reopens it and brings the drives up from the start.
   rig_.start_simulator();
-  insert_fault_reset(conn_, 4);
-  ack = wait_for_ack(conn_, kRobot, 4, kAckLimit);
+  ack = wait_for_ack(conn_, kRobot, issue_fault_reset(conn_, rig_), kAckLimit);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "executed") << ack->reason << "\n" << rig_.lower()->output();
   const TimePoint since = now();
-  insert_mode_command(conn_, kRobot, 5, "forward", 0.2, milliseconds(3000));
-  ack = wait_for_ack(conn_, kRobot, 5, kAckLimit);
+  ack = wait_for_ack(conn_, kRobot, rig_.issue_mode(conn_, "forward", 0.2, milliseconds(3000)),
+                     kAckLimit);
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "executed") << ack->reason;
   const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
@@ -340,8 +338,9 @@ TEST_F(LowerEndToEnd, ADatabaseOlderThanRelayLowerIsExitOneSayingMigrate) {
   // As after installing a new relay-lower without migrating: a table it writes is missing.
   conn_.exec("DROP TABLE robot_events");
   rig_.start_simulator();
-  ChildProcess lower({RELAY_LOWER_BINARY, "--can", "slcan:" + rig_.slcan_path().string(), "--db",
-                      database_.dsn(), "--robot-id", std::to_string(kRobot), "--log-level", "off"},
+  ChildProcess lower({RELAY_LOWER_BINARY, "--config", rig_.config_path().string(), "--can",
+                      "slcan:" + rig_.slcan_path().string(), "--db", database_.dsn(), "--robot-id",
+                      std::to_string(kRobot), "--log-level", "off"},
                      rig_.dir() / "relay-lower-old-schema.log");
   const auto code = lower.wait(milliseconds(20000));
   std::string out = lower.output();
@@ -358,8 +357,8 @@ TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   rig_.start_simulator();
   rig_.start_lower();
   // Still within its lease when relay-lower comes back, so a replay would move the wheels.
-  insert_mode_command(conn_, kRobot, 1, "forward", 0.2, milliseconds(9000));
-  const auto first = wait_for_ack(conn_, kRobot, 1, kAckLimit);
+  const std::int64_t first_seq = rig_.issue_mode(conn_, "forward", 0.2, milliseconds(9000));
+  const auto first = wait_for_ack(conn_, kRobot, first_seq, kAckLimit);
   ASSERT_TRUE(first);
   ASSERT_EQ(first->status, "executed") << first->reason;
   const std::array<double, 4> forward = mode_rpm(MovementMode::kForward, 0.2);
@@ -401,7 +400,7 @@ TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
          "the first run's zero velocities did not reach the drives on SIGTERM)";
   EXPECT_EQ(count_rows(conn_, "command_acks"), 1);
 
-  expect_mode_reached(2, MovementMode::kLeft, 0.2, kLeftSigns);
+  expect_mode_reached(MovementMode::kLeft, 0.2, kLeftSigns);
   EXPECT_EQ(rig_.stop_lower(), 0);
   const std::string out = rig_.lower()->output();
   EXPECT_NE(out.find("executed 1, rejected 0, superseded 0, expired 0"), std::string::npos) << out;
@@ -417,14 +416,20 @@ bool kernel_has_socketcan() {
 TEST(LowerCommandLine, SocketCanOnAKernelWithoutItExitsOneWithOneLine) {
   if (kernel_has_socketcan()) GTEST_SKIP() << "this kernel has SocketCAN; see tests/vm";
   // The bus is opened before the database is touched, so no database is needed (and this
-  // loopback port is never connected to).
-  ChildProcess lower({RELAY_LOWER_BINARY, "--can", "socketcan:can0", "--db",
-                      "host=127.0.0.1 port=1 dbname=unused connect_timeout=1"},
-                     std::filesystem::temp_directory_path() /
-                         ("relay_e2e_lower_socketcan_" + std::to_string(::getpid()) + ".log"));
+  // loopback port is never connected to). A trusted key, so the configuration is complete.
+  const auto keys = std::filesystem::temp_directory_path() /
+                    ("relay_e2e_lower_socketcan_keys_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(keys);
+  signing::write_key_pair(signing::generate_key_pair("host"), keys);
+  ChildProcess lower(
+      {RELAY_LOWER_BINARY, "--trusted-key", (keys / "host.pub").string(), "--can", "socketcan:can0",
+       "--db", "host=127.0.0.1 port=1 dbname=unused connect_timeout=1"},
+      std::filesystem::temp_directory_path() /
+          ("relay_e2e_lower_socketcan_" + std::to_string(::getpid()) + ".log"));
   const auto code = lower.wait(milliseconds(10000));
   std::string out = lower.output();
   std::filesystem::remove(lower.log_file());
+  std::filesystem::remove_all(keys);
   ASSERT_TRUE(code) << "relay-lower kept running";
   EXPECT_EQ(*code, 1) << out;
   while (!out.empty() && out.back() == '\n') out.pop_back();
@@ -462,6 +467,7 @@ TEST_F(LowerEndToEnd, CommitToCanLatencyWithAndWithoutNotify) {
   rig_.start_simulator();
   CommandLatencyOptions options;
   options.robot_id = kRobot;
+  options.issuer = &rig_.issuer();
   options.count = 50;
   options.period = milliseconds(150);
   for (const bool notify : {true, false}) {
@@ -475,7 +481,6 @@ TEST_F(LowerEndToEnd, CommitToCanLatencyWithAndWithoutNotify) {
     std::cout << "[ latency  ] " << (notify ? "NOTIFY    " : "--no-notify") << " "
               << summarize_latency(samples) << std::endl;
     EXPECT_EQ(rig_.stop_lower(), 0);
-    options.first_seq += options.count;
   }
 }
 
@@ -496,8 +501,43 @@ std::vector<std::vector<std::string>> csv_rows(const std::filesystem::path& file
   return rows;
 }
 
+// The benchmark's robots read as their own logins (relay_robot_<id>_login, as deploy/pg-local
+// logins names them): provisioned in this test's database. Logins are cluster-wide, so only the
+// ones this test created are dropped again.
+class BenchRobotLogins {
+ public:
+  BenchRobotLogins(db::Connection& owner, std::vector<std::int32_t> robots) : owner_(owner) {
+    for (const std::int32_t id : robots) {
+      const std::string login = "relay_robot_" + std::to_string(id) + "_login";
+      if (owner_.exec("SELECT 1 FROM pg_roles WHERE rolname = $1", db::Params().add(login))
+              .rows() == 0) {
+        created_.push_back(login);
+      }
+      owner_.exec("SELECT relay_provision_login($1, 'robot', $2)", db::Params().add(login).add(id));
+    }
+  }
+  ~BenchRobotLogins() {
+    for (const std::string& login : created_) {
+      try {
+        owner_.exec("DROP OWNED BY " + login);
+        owner_.exec("DROP ROLE " + login);
+      } catch (const db::DbError&) {
+        // Still connected somewhere: left for the next run to reuse.
+      }
+    }
+  }
+  BenchRobotLogins(const BenchRobotLogins&) = delete;
+  BenchRobotLogins& operator=(const BenchRobotLogins&) = delete;
+
+ private:
+  db::Connection& owner_;
+  std::vector<std::string> created_;
+};
+
 TEST(RelayDbBenchLatency, MeasuresEveryCommandInEveryModeAndWritesCsvAndPng) {
   testing::TestDatabase database;
+  db::Connection owner = database.connect();
+  const BenchRobotLogins logins(owner, {9000, 9001, 9002});
   const auto out =
       std::filesystem::temp_directory_path() / ("relay_bench_latency_" + testing::unique_suffix());
   const std::string flags = " --db '" + database.dsn() + "' --out '" + out.string() +

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -32,6 +33,13 @@ std::int64_t epoch_us(TimePoint t) {
   return t.time_since_epoch().count();
 }
 
+std::unique_ptr<signing::KeyPair> make_keys(const std::filesystem::path& dir) {
+  auto pair = std::make_unique<signing::KeyPair>(signing::generate_key_pair(LowerRig::kKeyId));
+  std::filesystem::create_directories(dir / "keys");
+  signing::write_key_pair(*pair, dir / "keys");
+  return pair;
+}
+
 }  // namespace
 
 TimePoint now() {
@@ -39,7 +47,17 @@ TimePoint now() {
 }
 
 LowerRig::LowerRig(std::string dsn, std::int32_t robot_id)
-    : dsn_(std::move(dsn)), robot_id_(robot_id), dir_(make_private_dir()) {}
+    : dsn_(std::move(dsn)),
+      robot_id_(robot_id),
+      dir_(make_private_dir()),
+      key_pair_(make_keys(dir_)),
+      issuer_(signing::CommandSigner(key_pair_->key_id, key_pair_->secret_key)) {
+  set_config(std::string(R"({"signing": {"trusted_keys": ["keys/)") + kKeyId + R"(.pub"]}})");
+}
+
+void LowerRig::set_config(const std::string& json) {
+  std::ofstream(config_path()) << json;
+}
 
 LowerRig::~LowerRig() {
   // relay-lower first, so its last frames reach a simulator that is still there.
@@ -50,7 +68,8 @@ LowerRig::~LowerRig() {
 }
 
 ChildProcess& LowerRig::start_simulator(const std::vector<std::string>& extra_args) {
-  std::vector<std::string> argv{RELAY_SIM_DRIVE_BINARY, "--pty", slcan_path().string()};
+  std::vector<std::string> argv{RELAY_SIM_DRIVE_BINARY, "--pty", slcan_path().string(),
+                                "--frame-log", frame_log().string()};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   simulator_ = std::make_unique<ChildProcess>(argv, dir_ / "sim-drive.log");
   if (!simulator_->wait_for_output("SLCAN adapter on", kStartLimit) ||
@@ -63,6 +82,8 @@ ChildProcess& LowerRig::start_simulator(const std::vector<std::string>& extra_ar
 
 ChildProcess& LowerRig::start_lower(const std::vector<std::string>& extra_args) {
   std::vector<std::string> argv{RELAY_LOWER_BINARY,
+                                "--config",
+                                config_path().string(),
                                 "--can",
                                 "slcan:" + slcan_path().string(),
                                 "--db",
@@ -83,17 +104,6 @@ ChildProcess& LowerRig::start_lower(const std::vector<std::string>& extra_args) 
 int LowerRig::stop_lower() {
   if (!lower_) throw std::logic_error("stop_lower: relay-lower was not started");
   return lower_->terminate();
-}
-
-void insert_mode_command(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
-                         std::string_view mode, std::optional<double> speed_mps,
-                         std::chrono::milliseconds ttl) {
-  db::Params p;
-  p.add(robot_id).add(seq).add(static_cast<std::int64_t>(ttl.count())).add(mode).add(speed_mps);
-  conn.exec(
-      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
-      "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5)",
-      p);
 }
 
 std::optional<AckView> ack_of(db::Connection& conn, std::int32_t robot_id, std::int64_t seq) {

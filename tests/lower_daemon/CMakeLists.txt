@@ -1,4 +1,6 @@
 add_executable(lower_daemon_tests
+  checked_time_test.cpp
+  fetched_row_test.cpp
   command_validator_test.cpp
   command_selector_test.cpp
   lower_daemon_test.cpp

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "relay/cli/cli.hpp"
+#include "relay/signing/key_files.hpp"
 #include "test_database.hpp"
 
 namespace relay::lower {
@@ -62,6 +63,82 @@ TEST(LowerConfig, RejectsUnknownKeysAndBadValuesNamingTheKey) {
     std::filesystem::remove(path);
   }
   EXPECT_THROW(load_lower_config("/nonexistent/lower.json"), cli::UsageError);
+}
+
+// A directory of its own with a config file and key files beside it.
+class SigningConfigTest : public ::testing::Test {
+ protected:
+  SigningConfigTest()
+      : dir_(std::filesystem::temp_directory_path() / ("lower_keys_" + testing::unique_suffix())) {
+    std::filesystem::create_directories(dir_ / "keys");
+    signing::write_key_pair(signing::generate_key_pair("host-2025"), dir_ / "keys");
+    signing::write_key_pair(signing::generate_key_pair("operator"), dir_ / "keys");
+  }
+  ~SigningConfigTest() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path config(const std::string& json) {
+    const auto path = dir_ / "lower.json";
+    std::ofstream(path) << json;
+    return path;
+  }
+  std::string usage_error(const std::string& json) {
+    try {
+      load_signing_policy(load_lower_config(config(json)).signing);
+    } catch (const cli::UsageError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(SigningConfigTest, TrustedKeysAreReadRelativeToTheConfigFile) {
+  const LowerConfig c = load_lower_config(config(R"({"signing": {
+      "trusted_keys": ["keys/host-2025.pub", "keys/operator.pub"],
+      "allow_unsigned_stop": true}})"));
+  EXPECT_TRUE(c.signing.require_signatures);
+  EXPECT_TRUE(c.signing.allow_unsigned_stop);
+  ASSERT_EQ(c.signing.trusted_keys.size(), 2u);
+  EXPECT_EQ(c.signing.trusted_keys[0], dir_ / "keys/host-2025.pub");
+  const SigningPolicy policy = load_signing_policy(c.signing);
+  EXPECT_EQ(policy.verifier.size(), 2u);
+  EXPECT_TRUE(policy.require_signatures);
+  // An absolute path is taken as it is.
+  const LowerConfig absolute = load_lower_config(config(
+      R"({"signing": {"trusted_keys": [")" + (dir_ / "keys/operator.pub").string() + R"("]}})"));
+  EXPECT_EQ(load_signing_policy(absolute.signing).verifier.size(), 1u);
+}
+
+TEST_F(SigningConfigTest, SignaturesAreRequiredByDefaultAndNeedAKey) {
+  const LowerConfig defaults = load_lower_config(config("{}"));
+  EXPECT_TRUE(defaults.signing.require_signatures);
+  EXPECT_FALSE(defaults.signing.allow_unsigned_stop);
+  EXPECT_EQ(usage_error("{}").rfind("signing.trusted_keys is empty", 0), 0u) << usage_error("{}");
+  EXPECT_THROW(load_signing_policy(LowerConfig{}.signing), cli::UsageError);
+  // Explicitly unsigned: no key needed.
+  const SigningPolicy lax = load_signing_policy(
+      load_lower_config(config(R"({"signing": {"require_signatures": false}})")).signing);
+  EXPECT_FALSE(lax.require_signatures);
+  EXPECT_TRUE(lax.verifier.empty());
+}
+
+TEST_F(SigningConfigTest, BadSigningValuesNameTheKey) {
+  std::ofstream(dir_ / "keys/garbage.pub") << "not a key\n";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {R"({"signing": {"trusted_key": []}})", "signing.trusted_key"},
+      {R"({"signing": {"trusted_keys": "keys/host-2025.pub"}})", "signing.trusted_keys"},
+      {R"({"signing": {"trusted_keys": [1]}})", "signing.trusted_keys"},
+      {R"({"signing": {"trusted_keys": ["keys/missing.pub"]}})", "missing.pub"},
+      {R"({"signing": {"trusted_keys": ["keys/garbage.pub"]}})", "garbage.pub"},
+      // A secret key where a public one belongs.
+      {R"({"signing": {"trusted_keys": ["keys/host-2025.secret"]}})", "signing.trusted_keys"},
+      {R"({"signing": {"require_signatures": "yes"}})", "signing.require_signatures"},
+      {R"({"signing": {"allow_unsigned_stop": 1}})", "signing.allow_unsigned_stop"},
+      {R"({"signing": []})", "signing"},
+  };
+  for (const auto& [json, key] : bad) {
+    const std::string error = usage_error(json);
+    EXPECT_NE(error.find(key), std::string::npos) << json << ": " << error;
+  }
 }
 
 }  // namespace

@@ -116,5 +116,93 @@ TEST(RecordWriter, KeepsEveryAckThroughAServerOutageAndBoundsTheFeedback) {
   EXPECT_EQ(writer.stats().feedback_dropped, 2);
 }
 
+std::string acks_of(db::Connection& admin, std::int32_t robot) {
+  return std::string(
+      admin
+          .exec("SELECT string_agg(seq || ':' || status, ',' ORDER BY seq) FROM command_acks "
+                "WHERE robot_id = $1",
+                db::Params().add(robot))
+          .text(0, 0));
+}
+
+// Issue 10, defect 5: everything older than the newest valid row is acked superseded in one
+// statement, after the individual acks queued before it, and never twice.
+TEST(RecordWriter, ARangeAckSupersedesEveryRowWithoutAnAckInOneStatement) {
+  spdlog::set_level(spdlog::level::warn);
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  insert_commands(admin, 5, 10);
+  RecordWriter writer(database.dsn(), 5);
+  AckRow rejected3{3, AckStatus::kRejected, "unknown movement mode", now_us(), std::nullopt};
+  writer.add_acks(
+      {rejected3, ack(7), SupersededRange{0, 9, "superseded by seq 9", now_us()}, ack(9)});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(acks_of(admin, 5),
+            "1:superseded,2:superseded,3:rejected,4:superseded,5:superseded,6:superseded,"
+            "7:executed,8:superseded,9:executed");
+  EXPECT_EQ(admin.exec("SELECT reason FROM command_acks WHERE robot_id = 5 AND seq = 4").text(0, 0),
+            "superseded by seq 9");
+  EXPECT_EQ(writer.stats().superseded_rows, 6);
+  // The same range again (a retry after a lost reply) stores nothing.
+  writer.add_acks({SupersededRange{0, 9, "superseded by seq 9", now_us()}});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(writer.stats().superseded_rows, 6);
+  EXPECT_EQ(admin.exec("SELECT count(*) FROM command_acks WHERE robot_id = 5").int64(0, 0), 9);
+}
+
+// Issue 10, item 8: the database refuses acks timed far in its future. Such an ack used to be
+// retried forever, holding back every ack after it; now it is stored with the database's clock.
+TEST(RecordWriter, AnAckTheDatabaseRefusesForItsTimesIsStoredWithTheDatabaseClock) {
+  spdlog::set_level(spdlog::level::off);
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  insert_commands(admin, 6, 5);
+  RecordWriter writer(database.dsn(), 6);
+  const TimePoint robot_clock_ahead = now_us() + std::chrono::hours(2);
+  writer.add_acks(
+      {ack(1), AckRow{2, AckStatus::kExecuted, "", robot_clock_ahead, robot_clock_ahead}, ack(3),
+       SupersededRange{3, 5, "superseded by seq 5", robot_clock_ahead}, ack(5)});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(acks_of(admin, 6), "1:executed,2:executed,3:executed,4:superseded,5:executed");
+  db::Result refused = admin.exec(
+      "SELECT reason, abs(extract(epoch FROM received_at - stored_at)) < 5, "
+      "executed_at IS NOT NULL FROM command_acks WHERE robot_id = 6 AND seq IN (2, 4) "
+      "ORDER BY seq");
+  ASSERT_EQ(refused.rows(), 2);
+  EXPECT_EQ(std::string(refused.text(0, 0)).rfind("(robot clock refused: ", 0), 0u)
+      << refused.text(0, 0);
+  EXPECT_NE(std::string(refused.text(0, 0)).find("far from the database clock"), std::string::npos)
+      << refused.text(0, 0);
+  EXPECT_EQ(refused.text(0, 1), "t");  // the database's clock, not the robot's
+  EXPECT_EQ(refused.text(0, 2), "t");  // executed, and it says when
+  EXPECT_EQ(std::string(refused.text(1, 0)).rfind("superseded by seq 5 (robot clock refused: ", 0),
+            0u)
+      << refused.text(1, 0);
+  EXPECT_EQ(writer.stats().acks_clock_refused, 2);
+  EXPECT_EQ(writer.stats().errors, 0);
+}
+
+// Issue 10, defect 3: a row committed below seqs the robot has handled (the owner inserting
+// late, bypassing issue_command) is found by the sweep and acked superseded with why.
+TEST(RecordWriter, TheLateRowSweepAcksRowsBelowTheHandledSeqsWithinItsWindow) {
+  spdlog::set_level(spdlog::level::off);
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  insert_commands(admin, 7, 8);
+  RecordWriter writer(database.dsn(), 7);
+  writer.add_acks({ack(1), ack(3), ack(5), ack(6), ack(7)});
+  writer.add_acks({LateRowSweep{7, 4}});  // seqs 4..7 only
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(acks_of(admin, 7),
+            "1:executed,3:executed,4:superseded,5:executed,6:executed,7:executed");
+  EXPECT_EQ(admin.exec("SELECT reason FROM command_acks WHERE robot_id = 7 AND seq = 4").text(0, 0),
+            "committed after seq 7 had been handled");
+  writer.add_acks({LateRowSweep{7, 100000}});
+  ASSERT_TRUE(writer.flush(milliseconds(10000)));
+  EXPECT_EQ(acks_of(admin, 7),
+            "1:executed,2:superseded,3:executed,4:superseded,5:executed,6:executed,7:executed");
+  EXPECT_EQ(writer.stats().late_rows, 2);  // 8 is above the handled seq: not touched
+}
+
 }  // namespace
 }  // namespace relay::lower

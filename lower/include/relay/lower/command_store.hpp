@@ -7,17 +7,12 @@
 #include <vector>
 
 #include "relay/db/connection.hpp"
+#include "relay/lower/ack_item.hpp"
+#include "relay/lower/fetched_row.hpp"
+#include "relay/lower/seq_ranges.hpp"
 #include "relay/shared/command.hpp"
 
 namespace relay::lower {
-
-struct AckRow {
-  std::int64_t seq = 0;
-  AckStatus status = AckStatus::kRejected;
-  std::string reason;
-  TimePoint received_at{};
-  std::optional<TimePoint> executed_at;
-};
 
 struct FeedbackRow {
   TimePoint time{};
@@ -47,8 +42,15 @@ struct EventRow {
 };
 
 struct FetchedCommands {
-  std::vector<Command> rows;  // ascending seq
-  TimePoint db_now{};         // the database's clock when it answered
+  std::vector<FetchedRow> rows;  // newest first
+  TimePoint db_now{};            // the database's clock when it answered
+};
+
+// Rows the ack statements stored (a repeat stores nothing: ON CONFLICT DO NOTHING).
+struct AckCounts {
+  std::int64_t acks = 0;        // individual acks handed to the server
+  std::int64_t superseded = 0;  // rows a SupersededRange acked
+  std::int64_t late = 0;        // rows a LateRowSweep acked
 };
 
 // The robot's side of the command tables, as the robot executor role sees them.
@@ -59,9 +61,17 @@ class CommandStore {
   // The highest seq this robot has acked: derived from command_acks, so it survives restarts
   // without state of its own and old commands never replay.
   std::int64_t last_handled_seq();
-  FetchedCommands fetch_after(std::int64_t seq, int limit = 64);
-  // Idempotent: an ack already stored (a retry after a lost reply) is not written twice.
-  void write_acks(const std::vector<AckRow>& acks);
+  // At most `limit` rows above `after` outside `handled`, newest first (db::kFetchCommandsSql).
+  // No row's contents can make this throw; a row that does not convert comes back unreadable.
+  FetchedCommands fetch(std::int64_t after, const SeqRanges& handled, int limit = 64);
+
+  // In one transaction, in order. Idempotent: an ack already stored (a retry after a lost
+  // reply) is not written twice.
+  AckCounts write_acks(const std::vector<AckItem>& items);
+  // One item in a transaction of its own. With `refused` set (the server refused its times),
+  // its times are the database's clock and the refusal is appended to its reason.
+  AckCounts write_ack(const AckItem& item, const std::optional<std::string>& refused);
+
   // Idempotent too: rows already stored are skipped (db::StagedCopy), the rest are written.
   void write_feedback(const std::vector<FeedbackRow>& rows);
   void write_odometry(const std::vector<OdometryRow>& rows);
@@ -71,6 +81,8 @@ class CommandStore {
  private:
   void prepare();
   void ensure_staging();
+  AckCounts write_ack_rows(const std::vector<const AckRow*>& rows);
+  AckCounts write_item(const AckItem& item, const std::optional<std::string>& refused);
 
   db::Connection& conn_;
   std::int32_t robot_id_;

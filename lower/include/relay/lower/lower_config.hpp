@@ -8,9 +8,18 @@
 #include <vector>
 
 #include "relay/lower/command_validator.hpp"
+#include "relay/lower/signing_policy.hpp"
 #include "relay/mecanum/mecanum_params.hpp"
 
 namespace relay::lower {
+
+// Whose commands the robot obeys (README: "signing" keys).
+struct SigningConfig {
+  bool require_signatures = true;
+  // Public key files (KEY_ID.pub), resolved against the config file's directory.
+  std::vector<std::filesystem::path> trusted_keys;
+  bool allow_unsigned_stop = false;
+};
 
 // Everything relay-lower can be told; every field is documented with its default in README.md.
 struct LowerConfig {
@@ -29,9 +38,16 @@ struct LowerConfig {
   int drive_heartbeat_timeout_ms = 350;
   CommandLimits limits;
   mecanum::MecanumParams platform;
+  SigningConfig signing;
 };
 
 // Reads a JSON config file (unknown keys and bad values are cli::UsageError naming the key).
+// Every trusted key file is read here too, so a missing or malformed one fails at start.
 LowerConfig load_lower_config(const std::filesystem::path& file);
+
+// The verifier for `signing`'s keys. cli::UsageError naming signing.trusted_keys and the file
+// when a key cannot be read or two files give one key id different keys, and when signatures
+// are required but no key is listed ("signing.trusted_keys is empty").
+SigningPolicy load_signing_policy(const SigningConfig& signing);
 
 }  // namespace relay::lower

@@ -23,7 +23,10 @@ struct RecordWriterOptions {
 };
 
 struct RecordWriterStats {
-  std::int64_t acks_written = 0;
+  std::int64_t acks_written = 0;        // individual acks handed to the server
+  std::int64_t superseded_rows = 0;     // rows acked superseded by a SupersededRange
+  std::int64_t late_rows = 0;           // rows acked superseded by a LateRowSweep
+  std::int64_t acks_clock_refused = 0;  // stored with the database's clock instead
   std::int64_t feedback_written = 0;
   std::int64_t feedback_dropped = 0;  // feedback and odometry rows
   std::int64_t odometry_written = 0;
@@ -34,8 +37,12 @@ struct RecordWriterStats {
 // Stores the robot's acks, events, motor feedback and odometry on a thread and a connection of its
 // own. A commit waits for the server's WAL flush (milliseconds, and more on a busy disk); on the
 // CAN loop that wait would delay the next command and the master heartbeat the drives supervise.
-// Acks go first, in the order they were added, and are retried until stored (the insert is
-// idempotent); during an outage everything waits here and the writer reconnects with backoff.
+// Acks go first, in the order they were added (a FIFO: an individual ack is stored before a
+// range that covers its seq), and are retried until stored (every statement is idempotent);
+// during an outage everything waits here and the writer reconnects with backoff. A batch the
+// server refuses (not a lost connection) is stored one ack at a time, and an ack refused alone
+// (its times too far from the database's clock) is stored with the database's clock and the
+// refusal in its reason: acks are never dropped, and never block the ones after them.
 class RecordWriter {
  public:
   RecordWriter(std::string dsn, std::int32_t robot_id, RecordWriterOptions options = {});
@@ -44,7 +51,7 @@ class RecordWriter {
   RecordWriter(const RecordWriter&) = delete;
   RecordWriter& operator=(const RecordWriter&) = delete;
 
-  void add_acks(std::vector<AckRow> acks);
+  void add_acks(std::vector<AckItem> acks);
   void add_feedback(std::vector<FeedbackRow> rows);
   void add_odometry(std::vector<OdometryRow> rows);
   void add_event(EventRow event);
@@ -62,7 +69,7 @@ class RecordWriter {
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::condition_variable idle_;
-  std::deque<AckRow> acks_;
+  std::deque<AckItem> acks_;
   std::deque<FeedbackRow> feedback_;
   std::deque<OdometryRow> odometry_;
   std::deque<EventRow> events_;
