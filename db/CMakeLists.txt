@@ -9,6 +9,7 @@ add_library(relay_db
   src/staged_copy.cpp
   src/pipeline.cpp
   src/dsn.cpp
+  src/command_issue.cpp
   src/migrator.cpp
 )
 add_library(relay::db ALIAS relay_db)

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "relay/db/command_issue.hpp"
 #include "relay/db/pipeline.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/shared/time_text.hpp"
@@ -10,49 +11,6 @@
 namespace relay::e2e {
 
 namespace {
-
-constexpr const char* kIssueSql =
-    "SELECT issue_command($1::integer, $2::bigint, "
-    "'epoch'::timestamptz + $3::bigint * interval '1 microsecond', "
-    "'epoch'::timestamptz + $4::bigint * interval '1 microsecond', $5, $6, $7::float8, "
-    "$8::float8, $9::float8, $10::float8, $11, $12, decode($13, 'hex'))";
-
-void add_number(db::Params& p, std::optional<double> v) {
-  if (!v || std::isnan(*v)) {
-    p.add_null();  // the robot reads NULL as NaN
-  } else {
-    p.add(*v);
-  }
-}
-
-void add_text(db::Params& p, const std::string& text) {
-  if (text.empty()) {
-    p.add_null();
-  } else {
-    p.add(text);
-  }
-}
-
-db::Params issue_params(const Command& c) {
-  db::Params p;
-  p.add(c.robot_id)
-      .add(c.seq)
-      .add(static_cast<std::int64_t>(c.issued_at.time_since_epoch().count()));
-  p.add(static_cast<std::int64_t>(c.expires_at.time_since_epoch().count())).add(c.kind);
-  add_text(p, c.mode_text);
-  add_number(p, c.speed_mps);
-  add_number(p, c.twist.vx_mps);
-  add_number(p, c.twist.vy_mps);
-  add_number(p, c.twist.wz_radps);
-  add_text(p, c.rule);
-  add_text(p, c.key_id);
-  if (c.signature.empty()) {
-    p.add_null();
-  } else {
-    p.add(to_hex(c.signature));
-  }
-  return p;
-}
 
 std::optional<std::string> number_text(std::optional<double> v) {
   if (!v || std::isnan(*v)) return std::nullopt;
@@ -96,14 +54,11 @@ Command CommandIssuer::signed_form(Command command) const {
 }
 
 std::int64_t reserve_seqs(db::Connection& conn, std::int32_t robot_id, std::int32_t count) {
-  return conn
-      .exec("SELECT reserve_command_seq($1::integer, $2::integer)",
-            db::Params().add(robot_id).add(count))
-      .int64(0, 0);
+  return db::reserve_command_seqs(conn, robot_id, count);
 }
 
 void issue_stored(db::Connection& conn, const Command& stored) {
-  conn.exec(kIssueSql, issue_params(stored));
+  db::issue_command(conn, stored);
 }
 
 std::int64_t CommandIssuer::issue(db::Connection& conn, Command command) const {
@@ -123,7 +78,8 @@ std::int64_t CommandIssuer::issue_all(db::Connection& conn, std::vector<Command>
     issue_stored(conn, commands.front());
   } else {
     db::Pipeline pipeline(conn);
-    for (const Command& c : commands) pipeline.send(kIssueSql, issue_params(c));
+    for (const Command& c : commands)
+      pipeline.send(db::kIssueCommandSql, db::issue_command_params(c));
     pipeline.sync();
   }
   tx.commit();

@@ -82,7 +82,7 @@ Command row(std::int32_t robot, TimePoint now, milliseconds lease, bool stop) {
 std::int64_t commit_rows(db::Connection& conn, const signing::CommandSigner& signer,
                          std::int32_t robot, int count, milliseconds lease, bool stop) {
   db::Transaction tx(conn);
-  const std::int64_t first = reserve_command_seqs(conn, robot, count);
+  const std::int64_t first = db::reserve_command_seqs(conn, robot, count);
   const TimePoint now = database_now(conn);
   std::vector<Command> rows(static_cast<std::size_t>(count), row(robot, now, lease, stop));
   issue_commands(conn, rows, first, &signer);

@@ -29,7 +29,7 @@ std::int64_t last_stored_seq(db::Connection& conn, std::int32_t robot_id) {
 ProbeCommit issue_probe_command(db::Connection& conn, const signing::CommandSigner& signer,
                                 std::int32_t robot_id, int index, std::chrono::milliseconds ttl) {
   db::Transaction tx(conn);
-  const std::int64_t seq = reserve_command_seqs(conn, robot_id, 1);
+  const std::int64_t seq = db::reserve_command_seqs(conn, robot_id, 1);
   Command c;
   c.robot_id = robot_id;
   c.issued_at = database_now(conn);

@@ -94,7 +94,7 @@ int operator_command(const std::vector<std::string>& args) {
   std::vector<Command> rows;
   {
     db::Transaction tx(conn);
-    const std::int64_t seq = reserve_command_seqs(conn, robot, 1);
+    const std::int64_t seq = db::reserve_command_seqs(conn, robot, 1);
     rows.push_back(operator_command_row(verb, robot, database_now(conn), milliseconds(lifetime_ms),
                                         "operator " + conn.user()));
     issue_commands(conn, rows, seq, signer ? &*signer : nullptr);

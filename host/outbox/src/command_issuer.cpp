@@ -3,59 +3,9 @@
 #include <cmath>
 #include <map>
 
-#include "relay/shared/time_text.hpp"
+#include "relay/db/command_issue.hpp"
 
 namespace relay::outbox {
-
-namespace {
-
-constexpr const char* kReserveSql = "SELECT reserve_command_seq($1::integer, $2::integer)";
-constexpr const char* kIssueSql =
-    "SELECT issue_command($1::integer, $2::bigint, $3::timestamptz, $4::timestamptz, $5::text, "
-    "$6::text, $7::float8, $8::float8, $9::float8, $10::float8, $11::text, $12::text, "
-    "$13::bytea, $14::bigint, $15::bigint)";
-
-db::Params& add_number(db::Params& params, std::optional<double> value) {
-  if (!value || std::isnan(*value)) return params.add_null();
-  return params.add(*value);
-}
-
-std::string bytea_hex(const std::vector<std::uint8_t>& bytes) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  std::string out = "\\x";
-  out.reserve(2 + 2 * bytes.size());
-  for (const std::uint8_t b : bytes) {
-    out += kDigits[b >> 4];
-    out += kDigits[b & 0x0f];
-  }
-  return out;
-}
-
-}  // namespace
-
-db::Params issue_command_params(const Command& c, std::optional<std::int64_t> host_run,
-                                std::optional<std::int64_t> host_ref) {
-  db::Params p;
-  p.add(c.robot_id).add(c.seq).add(to_timestamptz(c.issued_at)).add(to_timestamptz(c.expires_at));
-  p.add(c.kind);
-  if (c.mode_text.empty()) {
-    p.add_null();
-  } else {
-    p.add(c.mode_text);
-  }
-  add_number(p, c.speed_mps);
-  add_number(p, c.twist.vx_mps);
-  add_number(p, c.twist.vy_mps);
-  add_number(p, c.twist.wz_radps);
-  p.add(c.rule);
-  if (c.key_id.empty()) {
-    p.add_null().add_null();
-  } else {
-    p.add(c.key_id).add(bytea_hex(c.signature));
-  }
-  p.add(host_run).add(host_ref);
-  return p;
-}
 
 IssuedCommands issue_commands(db::Connection& conn, std::span<const CommandRecord> commands,
                               const std::optional<HostRun>& run,
@@ -66,7 +16,7 @@ IssuedCommands issue_commands(db::Connection& conn, std::span<const CommandRecor
   for (const CommandRecord& r : commands) ++per_robot[r.command.robot_id];
   std::map<std::int32_t, std::int64_t> next_seq;
   for (const auto& [robot, count] : per_robot) {
-    next_seq[robot] = conn.exec(kReserveSql, db::Params().add(robot).add(count)).int64(0, 0);
+    next_seq[robot] = db::reserve_command_seqs(conn, robot, count);
   }
 
   IssuedCommands issued;
@@ -81,8 +31,7 @@ IssuedCommands issue_commands(db::Connection& conn, std::span<const CommandRecor
     if (signer != nullptr) signer->sign_in_place(c);
     const std::optional<std::int64_t> host_run = run ? std::optional(run->run_id) : std::nullopt;
     const std::optional<std::int64_t> host_ref = run ? std::optional(r.host_ref) : std::nullopt;
-    const std::int64_t stored =
-        conn.exec(kIssueSql, issue_command_params(c, host_run, host_ref)).int64(0, 0);
+    const std::int64_t stored = db::issue_command(conn, c, host_run, host_ref);
     // issue_command returns the seq the command is stored at: ours when it stored it now, the
     // earlier one when an attempt before this one already did.
     if (stored == c.seq) {

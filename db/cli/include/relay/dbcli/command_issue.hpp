@@ -3,22 +3,18 @@
 #include <cstdint>
 #include <vector>
 
+#include "relay/db/command_issue.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/shared/command.hpp"
 #include "relay/signing/command_signature.hpp"
 
 namespace relay::dbcli {
 
-// How every tool of relay-db stores commands since writers may no longer INSERT into commands
-// (schema/006): inside one transaction the caller opened, reserve a block of seqs (the robot's
-// sequence row stays locked until the caller commits, so commands commit in seq order), give
-// each command its seq, sign the stored form, and hand it to issue_command().
+// How relay-db's tools store commands: db::command_issue.hpp's path (reserve a block of seqs in
+// the caller's transaction, then issue_command for each), signing each in its stored form.
 
 // The database's clock as microseconds since the epoch: the clock the robot judges expiry by.
 TimePoint database_now(db::Connection& conn);
-
-// reserve_command_seq(robot, count): the first seq of the block.
-std::int64_t reserve_command_seqs(db::Connection& conn, std::int32_t robot_id, std::int32_t count);
 
 // Sets each command's seq (first_seq, first_seq + 1, ...), converts it to as_stored form, signs
 // it when `signer` is given and stores it with issue_command(), pipelined when there are many.

@@ -26,9 +26,4 @@ IssuedCommands issue_commands(db::Connection& conn, std::span<const CommandRecor
                               const std::optional<HostRun>& run,
                               const signing::CommandSigner* signer);
 
-// issue_command's parameters for a command in stored form: NaN or absent numbers, an empty mode,
-// and an unsigned command's key id and signature go as NULL; the signature as bytea hex text.
-db::Params issue_command_params(const Command& stored, std::optional<std::int64_t> host_run,
-                                std::optional<std::int64_t> host_ref);
-
 }  // namespace relay::outbox
