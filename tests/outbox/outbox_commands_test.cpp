@@ -22,6 +22,9 @@ using test::command;
 using test::count;
 using test::wait_for;
 
+// Each test: a migrated database of its own, the host login the outbox writes as, the owner.
+class OutboxCommands : public test::OutboxDatabase {};
+
 std::string stored_rules(db::Connection& conn, std::int32_t robot) {
   return std::string(conn.exec("SELECT string_agg(coalesce(rule, kind), ',' ORDER BY seq) FROM "
                                "commands WHERE robot_id = $1",
@@ -29,10 +32,7 @@ std::string stored_rules(db::Connection& conn, std::int32_t robot) {
                          .text(0, 0));
 }
 
-TEST(OutboxCommands, TakeTheDatabasesSeqsInQueueOrderWithoutInsertPrivilege) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, TakeTheDatabasesSeqsInQueueOrderWithoutInsertPrivilege) {
   // A writer may not insert into commands at all any more ...
   db::Connection as_writer(writer.dsn());
   try {
@@ -45,8 +45,7 @@ TEST(OutboxCommands, TakeTheDatabasesSeqsInQueueOrderWithoutInsertPrivilege) {
   }
   // ... and the outbox does not need to: it continues after whatever is stored.
   EXPECT_EQ(owner.exec("SELECT operator_command(1, 'stop')").int64(0, 0), 1);
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.run = start_host_run(as_writer, 1);
   Outbox outbox(options);
   for (const char* rule : {"a", "b", "c"}) outbox.push(command(rule));
@@ -66,12 +65,8 @@ TEST(OutboxCommands, TakeTheDatabasesSeqsInQueueOrderWithoutInsertPrivilege) {
             3);
 }
 
-TEST(OutboxCommands, ARefusedCommandDoesNotTakeTheGoodOnesOfItsBatchWithIt) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+TEST_F(OutboxCommands, ARefusedCommandDoesNotTakeTheGoodOnesOfItsBatchWithIt) {
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   Outbox outbox(options);
   outbox.push(command("a"));
@@ -88,12 +83,8 @@ TEST(OutboxCommands, ARefusedCommandDoesNotTakeTheGoodOnesOfItsBatchWithIt) {
   EXPECT_EQ(owner.exec("SELECT max(seq) - min(seq) FROM commands").int64(0, 0), 2);
 }
 
-TEST(OutboxCommands, ABatchSentAgainByTheSameRunStoresNothingTwice) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+TEST_F(OutboxCommands, ABatchSentAgainByTheSameRunStoresNothingTwice) {
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   {
     Outbox first(options);
@@ -115,10 +106,7 @@ TEST(OutboxCommands, ABatchSentAgainByTheSameRunStoresNothingTwice) {
   EXPECT_EQ(again.counters().duplicates_skipped, 2);
 }
 
-TEST(OutboxCommands, ABatchWhoseCommitFailsIsSentAgainAndCountedOnce) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, ABatchWhoseCommitFailsIsSentAgainAndCountedOnce) {
   // The first COMMIT that stores a command fails as a lost connection would.
   owner.exec(
       "CREATE SEQUENCE fail_once; GRANT USAGE ON SEQUENCE fail_once TO PUBLIC;"
@@ -127,8 +115,7 @@ TEST(OutboxCommands, ABatchWhoseCommitFailsIsSentAgainAndCountedOnce) {
       "USING ERRCODE = 'connection_failure'; END IF; RETURN NULL; END $$;"
       "CREATE CONSTRAINT TRIGGER fail_first_commit AFTER INSERT ON commands DEFERRABLE "
       "INITIALLY DEFERRED FOR EACH ROW EXECUTE FUNCTION fail_first_commit()");
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   options.reconnect.initial = std::chrono::milliseconds(10);
   Outbox outbox(options);
@@ -143,10 +130,7 @@ TEST(OutboxCommands, ABatchWhoseCommitFailsIsSentAgainAndCountedOnce) {
   EXPECT_EQ(outbox.counters().rejected_rows, 0);
 }
 
-TEST(OutboxCommands, WaitForAnotherWritersOpenReservationAndCommitAfterIt) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, WaitForAnotherWritersOpenReservationAndCommitAfterIt) {
   db::Connection other(writer.dsn());
   db::Transaction open_tx(other);
   const std::int64_t reserved = other.exec("SELECT reserve_command_seq(1, 1)").int64(0, 0);
@@ -155,8 +139,7 @@ TEST(OutboxCommands, WaitForAnotherWritersOpenReservationAndCommitAfterIt) {
       "NULL, NULL, 'other writer', NULL, NULL)",
       db::Params().add(reserved));
 
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   Outbox outbox(options);
   outbox.start();
@@ -172,10 +155,7 @@ TEST(OutboxCommands, WaitForAnotherWritersOpenReservationAndCommitAfterIt) {
   EXPECT_EQ(owner.exec("SELECT max(seq) FROM commands").int64(0, 0), reserved + 1);
 }
 
-TEST(OutboxCommands, ConcurrentWritersForOneRobotNeverCommitOutOfSeqOrder) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, ConcurrentWritersForOneRobotNeverCommitOutOfSeqOrder) {
   constexpr int kPerOutbox = 150;
   constexpr int kRaw = 80;
   std::atomic<bool> writing{true};
@@ -243,13 +223,9 @@ TEST(OutboxCommands, ConcurrentWritersForOneRobotNeverCommitOutOfSeqOrder) {
   }
 }
 
-TEST(OutboxCommands, OperatorCommandsInBetweenDoNotBlockTheHost) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, OperatorCommandsInBetweenDoNotBlockTheHost) {
   testing::TestLogin operator_login(database, "operator");
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   Outbox outbox(options);
   outbox.start();
@@ -277,16 +253,12 @@ TEST(OutboxCommands, OperatorCommandsInBetweenDoNotBlockTheHost) {
             2);
 }
 
-TEST(OutboxCommands, SignedCommandsVerifyOnTheRowsAsTheRobotReadsThem) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxCommands, SignedCommandsVerifyOnTheRowsAsTheRobotReadsThem) {
   const signing::KeyPair pair = signing::generate_key_pair("host-test-1");
   signing::SignatureVerifier verifier;
   verifier.add_key(pair.key_id, pair.public_key);
 
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 6);
   options.signer = std::make_shared<const signing::CommandSigner>(pair.key_id, pair.secret_key);
   Outbox outbox(options);
@@ -329,15 +301,12 @@ TEST(OutboxCommands, SignedCommandsVerifyOnTheRowsAsTheRobotReadsThem) {
   EXPECT_EQ(verifier.verify(other_robot), signing::Verification::kBadSignature);
 }
 
-TEST(OutboxCommands, WithoutASignerCommandsAreStoredUnsigned) {
-  testing::TestDatabase database;
-  OutboxOptions options;
-  options.dsn = database.dsn();
-  Outbox outbox(options);
+TEST_F(OutboxCommands, WithoutASignerCommandsAreStoredUnsigned) {
+  Outbox outbox(writer_options());
   outbox.push(command("plain"));
   outbox.start();
   outbox.stop();
-  db::Connection conn = database.connect();
+  db::Connection& conn = owner;
   const std::vector<Command> rows = testing::read_commands(conn, 1);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(signing::SignatureVerifier().verify(rows[0]), signing::Verification::kUnsigned);

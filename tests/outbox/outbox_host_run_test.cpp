@@ -17,6 +17,9 @@ using test::count;
 using test::scan;
 using test::wait_for;
 
+// Each test: a migrated database of its own, the host login the outbox writes as, the owner.
+class OutboxHostRun : public test::OutboxDatabase {};
+
 struct RunRow {
   bool clean = false;
   std::int64_t assigned = 0, stored = 0, missing = 0, written = 0, dropped = -1;
@@ -51,12 +54,8 @@ void fail_scans_at_commit(db::Connection& owner, const std::string& condition,
       "INITIALLY DEFERRED FOR EACH ROW EXECUTE FUNCTION fail_scan_commit()");
 }
 
-TEST(OutboxHostRun, ACleanStopRecordsCountersThatAgreeWithTheStoredScans) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+TEST_F(OutboxHostRun, ACleanStopRecordsCountersThatAgreeWithTheStoredScans) {
+  OutboxOptions options = writer_options();
   options.max_sensor_rows = 300;
   options.run = start_host_run(owner, 2);
   Outbox outbox(options);
@@ -85,13 +84,9 @@ TEST(OutboxHostRun, ACleanStopRecordsCountersThatAgreeWithTheStoredScans) {
             2);
 }
 
-TEST(OutboxHostRun, ACommitThatFailsIsRetriedAndItsScansCountedOnce) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
+TEST_F(OutboxHostRun, ACommitThatFailsIsRetriedAndItsScansCountedOnce) {
   fail_scans_at_commit(owner, "nextval('scan_commits') = 1", "connection_failure");
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+  OutboxOptions options = writer_options();
   options.reconnect.initial = std::chrono::milliseconds(10);
   options.run = start_host_run(owner, 1);
   Outbox outbox(options);
@@ -108,12 +103,8 @@ TEST(OutboxHostRun, ACommitThatFailsIsRetriedAndItsScansCountedOnce) {
   EXPECT_TRUE(row.clean);
 }
 
-TEST(OutboxHostRun, AScanRefusedAtCommitIsLostAloneAndCountedAsDropped) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+TEST_F(OutboxHostRun, AScanRefusedAtCommitIsLostAloneAndCountedAsDropped) {
+  OutboxOptions options = writer_options();
   options.run = start_host_run(owner, 1);
   const std::int64_t bad = options.run->first_scan_seq + 2;
   fail_scans_at_commit(owner, "NEW.scan_seq = " + std::to_string(bad), "check_violation");
@@ -131,12 +122,8 @@ TEST(OutboxHostRun, AScanRefusedAtCommitIsLostAloneAndCountedAsDropped) {
   EXPECT_EQ(row.dropped, 1);
 }
 
-TEST(OutboxHostRun, AnOutboxAbandonedWithItsDatabaseGoneLeavesAnUncleanRunTheNextStartsAfter) {
-  testing::TestDatabase database;
-  testing::TestLogin writer(database, "host");
-  db::Connection owner = database.connect();
-  OutboxOptions options;
-  options.dsn = writer.dsn();
+TEST_F(OutboxHostRun, AnOutboxAbandonedWithItsDatabaseGoneLeavesAnUncleanRunTheNextStartsAfter) {
+  OutboxOptions options = writer_options();
   options.flush_period = std::chrono::seconds(60);  // one sensor transaction, then none
   options.run = start_host_run(owner, 1);
   auto outbox = std::make_unique<Outbox>(options);

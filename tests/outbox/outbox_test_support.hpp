@@ -1,13 +1,18 @@
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <functional>
 #include <string>
 #include <thread>
 
 #include "relay/db/connection.hpp"
+#include "relay/outbox/outbox.hpp"
 #include "relay/outbox/records.hpp"
 #include "relay/shared/time_text.hpp"
+#include "test_database.hpp"
+#include "test_login.hpp"
 
 namespace relay::outbox::test {
 
@@ -53,5 +58,20 @@ inline bool wait_for(const std::function<bool()>& done,
 inline std::int64_t count(db::Connection& conn, const std::string& table) {
   return conn.exec("SELECT count(*) FROM " + table).int64(0, 0);
 }
+
+// What most outbox tests start from: a migrated database of their own, a host login provisioned
+// the way the product does (the outbox writes as it) and the owner's connection for checking.
+class OutboxDatabase : public ::testing::Test {
+ protected:
+  OutboxOptions writer_options() const {
+    OutboxOptions options;
+    options.dsn = writer.dsn();
+    return options;
+  }
+
+  relay::testing::TestDatabase database;
+  relay::testing::TestLogin writer{database, "host"};
+  db::Connection owner = database.connect();
+};
 
 }  // namespace relay::outbox::test
