@@ -16,6 +16,8 @@ add_executable(db_tests
   relay_db_cli_test.cpp
   command_safety_test.cpp
   operator_command_test.cpp
+  session_test.cpp
+  tls_policy_test.cpp
 )
 target_link_libraries(db_tests PRIVATE relay_test_database relay::db relay::signing
   GTest::gtest_main)

@@ -11,6 +11,7 @@
 #include "relay/db/error.hpp"
 #include "relay/db/params.hpp"
 #include "relay/db/result.hpp"
+#include "relay/db/session_options.hpp"
 
 struct pg_conn;
 
@@ -35,6 +36,12 @@ struct BackoffPolicy {
 class Connection {
  public:
   explicit Connection(const std::string& dsn);
+  // A daemon's session: `session`'s timeouts, keepalives and statement_timeout. With
+  // `interrupt_fd` >= 0 nothing on this connection blocks in libpq: the connect and every wait
+  // for a reply poll the socket and that descriptor, end with Interrupted as soon as it is
+  // readable, and end with ConnectionError (the connection closed) past connect_timeout or,
+  // for replies, past set_reply_limit(). The descriptor stays the caller's.
+  Connection(const std::string& dsn, const SessionOptions& session, int interrupt_fd = -1);
   Connection(Connection&& other) noexcept;
   Connection& operator=(Connection&& other) noexcept;
   Connection(const Connection&) = delete;
@@ -53,6 +60,11 @@ class Connection {
   // prepare synchronously mid-stream).
   void ensure_prepared(const std::string& name);
 
+  // Longest wait for a reply on an interruptible connection (0, the default: no limit beyond
+  // the session's tcp_user_timeout). Sized above the statement_timeout, it catches a link that
+  // drops replies silently sooner than the kernel would.
+  void set_reply_limit(std::chrono::milliseconds limit) { reply_limit_ = limit; }
+
   void listen(const std::string& channel);
   // Reads whatever the server has sent without blocking and returns the next queued notification.
   std::optional<Notification> next_notification();
@@ -65,6 +77,10 @@ class Connection {
   int server_version() const;
   const std::string& redacted_dsn() const { return redacted_dsn_; }
 
+  // The TLS protocol and cipher of this session ("" when not encrypted).
+  std::string tls_protocol() const;
+  std::string tls_cipher() const;
+
   // Re-establishes a broken connection with backoff; re-LISTENs. Throws ConnectionError after
   // the policy's attempts. `on_retry` sees each failed attempt (for logging).
   void reconnect(const BackoffPolicy& policy = {},
@@ -74,6 +90,10 @@ class Connection {
 
  private:
   Result check(pg_result* result, std::string_view context);
+  // After a PQsend* call: the results of that query, read without blocking (interruptible).
+  Result await_reply(int sent, std::string_view context);
+  bool interruptible() const { return interrupt_fd_ >= 0; }
+  void apply_session();
   void close() noexcept;
 
   pg_conn* conn_ = nullptr;
@@ -82,10 +102,15 @@ class Connection {
   std::map<std::string, std::string> statements_;  // name -> SQL
   std::set<std::string> prepared_on_server_;
   std::set<std::string> channels_;
+  std::optional<SessionOptions> session_;
+  int interrupt_fd_ = -1;
+  std::chrono::milliseconds reply_limit_{0};
 };
 
 // Opens a connection, retrying with backoff while the server is unreachable.
+// With `session`, each attempt opens a daemon's session (blocking, bounded by its timeouts).
 Connection connect_with_retry(const std::string& dsn, const BackoffPolicy& policy,
-                              const std::function<void(int, const std::string&)>& on_retry = {});
+                              const std::function<void(int, const std::string&)>& on_retry = {},
+                              const std::optional<SessionOptions>& session = std::nullopt);
 
 }  // namespace relay::db

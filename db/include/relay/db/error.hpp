@@ -25,6 +25,13 @@ class ConnectionError : public DbError {
   using DbError::DbError;
 };
 
+// A wait for the server ended early because the caller asked it to (Connection's interrupt
+// descriptor became readable): nothing is wrong with the server, the caller is going away.
+class Interrupted : public ConnectionError {
+ public:
+  using ConnectionError::ConnectionError;
+};
+
 // Builds a DbError from a failed result: "context: message (SQLSTATE xxxxx)". Connection-loss
 // SQLSTATEs (class 08, 57P01..57P03) and results without one on a broken connection become
 // ConnectionError so callers can tell "retry after reconnect" from "the statement is wrong".
