@@ -5,6 +5,7 @@ add_subdirectory(canopen)
 add_library(relay_lower
   src/checked_time.cpp
   src/command_cursor.cpp
+  src/command_fetcher.cpp
   src/command_validator.cpp
   src/command_selector.cpp
   src/command_store.cpp

@@ -11,6 +11,7 @@
 #include "relay/cli/cli.hpp"
 #include "relay/cli/shutdown_trigger.hpp"
 #include "relay/db/dsn.hpp"
+#include "relay/db/tls_policy.hpp"
 #include "relay/lower/drive_bus_output.hpp"
 #include "relay/lower/lower_config.hpp"
 #include "relay/lower/lower_daemon.hpp"
@@ -39,9 +40,8 @@ int run(int argc, char** argv) {
   if (!parsed) return cli::kExitOk;
   const po::variables_map& vm = *parsed;
 
-  lower::LowerConfig config = vm.count("config")
-                                  ? lower::load_lower_config(vm["config"].as<std::string>())
-                                  : lower::LowerConfig{};
+  lower::LowerConfig config;
+  if (vm.count("config")) config = lower::load_lower_config(vm["config"].as<std::string>());
   if (vm.count("db")) config.db = vm["db"].as<std::string>();
   if (vm.count("robot-id")) config.robot_id = vm["robot-id"].as<int>();
   if (vm.count("can")) config.can = vm["can"].as<std::string>();
@@ -87,6 +87,13 @@ int run(int argc, char** argv) {
   daemon_options.notify = config.notify;
   daemon_options.db_timeout = config.db_timeout;
   daemon_options.feedback_period = config.feedback_period;
+  daemon_options.session = config.session;
+  daemon_options.session.application_name = "relay-lower robot " + std::to_string(config.robot_id);
+  daemon_options.reply_limit = config.reply_limit;
+  if (const std::optional<std::string> problem =
+          db::tls_configuration_problem(daemon_options.dsn)) {
+    throw cli::UsageError("database: " + *problem);
+  }
   lower::LowerDaemon daemon(
       io, daemon_options,
       lower::CommandValidator(config.robot_id, config.limits,

@@ -5,6 +5,7 @@
 
 #include "relay/cli/cli.hpp"
 #include "relay/cli/json_config.hpp"
+#include "relay/db/session_config.hpp"
 #include "relay/signing/key_files.hpp"
 
 namespace relay::lower {
@@ -93,6 +94,12 @@ LowerConfig load_lower_config(const std::filesystem::path& file) {
 
   c.drive_heartbeat_timeout_ms =
       j.get_int("drive_heartbeat_timeout_ms", c.drive_heartbeat_timeout_ms, 150, 60000);
+
+  cli::JsonConfig database = j.section("database");
+  c.session = db::read_session_options(database, c.session);
+  c.reply_limit = std::chrono::milliseconds(
+      database.get_int("reply_limit_ms", static_cast<int>(c.reply_limit.count()), 100, 600000));
+  database.finish();
 
   cli::JsonConfig limits = j.section("limits");
   c.limits.max_speed_mps = limits.get_double("max_speed_mps", c.limits.max_speed_mps, 0.0, 10.0);

@@ -1,16 +1,12 @@
 #include "relay/lower/lower_daemon.hpp"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <boost/asio/post.hpp>
 #include <stdexcept>
 
-#include "relay/cli/cli.hpp"
-#include "relay/db/command_sql.hpp"
 #include "relay/lower/checked_time.hpp"
-#include "relay/lower/login_check.hpp"
 #include "relay/lower/number_text.hpp"
 #include "relay/shared/time_text.hpp"
 
@@ -19,9 +15,6 @@ namespace relay::lower {
 namespace {
 
 constexpr std::chrono::milliseconds kWatchdogPeriod{20};
-// SQLSTATEs of a schema that lacks what this build uses.
-constexpr const char* kUndefinedTable = "42P01";
-constexpr const char* kUndefinedColumn = "42703";
 
 TimePoint system_now() {
   return now_us();
@@ -42,13 +35,11 @@ LowerDaemon::LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options
       options_(std::move(options)),
       validator_(std::move(validator)),
       output_(output),
-      poll_timer_(io),
       watchdog_timer_(io),
       feedback_timer_(io),
       sweep_timer_(io),
       odometry_(validator_.kinematics()),
-      last_db_ok_(std::chrono::steady_clock::now()),
-      robot_payload_(std::to_string(options_.robot_id)) {}
+      last_db_ok_(std::chrono::steady_clock::now()) {}
 
 LowerDaemon::~LowerDaemon() {
   stop();
@@ -56,12 +47,33 @@ LowerDaemon::~LowerDaemon() {
 
 void LowerDaemon::start() {
   running_ = true;
-  if (!records_) records_.emplace(options_.dsn, options_.robot_id);
+  if (!records_) {
+    RecordWriterOptions record_options;
+    record_options.session = options_.session;
+    records_.emplace(options_.dsn, options_.robot_id, record_options);
+  }
   record_event("started", "polling every " + std::to_string(options_.poll_period.count()) +
                               (options_.notify ? " ms, woken by NOTIFY; " : " ms, NOTIFY off; ") +
                               signing_summary(validator_.signing()));
   last_db_ok_ = std::chrono::steady_clock::now();
-  schedule_poll(std::chrono::milliseconds(0));
+  if (!fetcher_) {
+    CommandFetcherOptions fetch_options;
+    fetch_options.dsn = options_.dsn;
+    fetch_options.robot_id = options_.robot_id;
+    fetch_options.poll_period = options_.poll_period;
+    fetch_options.notify = options_.notify;
+    fetch_options.fetch_limit = options_.fetch_limit;
+    fetch_options.session = options_.session;
+    fetch_options.reply_limit = options_.reply_limit;
+    fetcher_.emplace(io_, std::move(fetch_options),
+                     CommandFetcherHandlers{
+                         [this](const FetcherSession& s) { on_connected(s); },
+                         [this](FetchResult r) { on_fetched(std::move(r)); },
+                         [this](const FetcherFailure& f) { on_failed(f); },
+                         [](std::exception_ptr e) { std::rethrow_exception(e); },
+                     });
+  }
+  fetcher_->start();
   schedule_sweep();
   on_watchdog();
   if (options_.feedback_period.count() > 0) flush_feedback();
@@ -70,16 +82,16 @@ void LowerDaemon::start() {
 void LowerDaemon::stop() {
   if (!running_) return;
   running_ = false;
-  poll_timer_.cancel();
   watchdog_timer_.cancel();
   feedback_timer_.cancel();
   sweep_timer_.cancel();
-  if (notify_socket_) {
-    notify_socket_->cancel();
-    notify_socket_->close();
-    notify_socket_.reset();
-  }
   output_.stop();
+  if (fetcher_) {
+    const CommandFetcherStats stats = fetcher_->stats();
+    counters_.notifications = stats.notifications;
+    fetcher_.reset();  // returns at once: every wait in it is interruptible
+  }
+  connected_ = false;
   flush_acks();
   hand_over_feedback();
   record_event("stopped", "executed " + std::to_string(counters_.executed) + ", rejected " +
@@ -96,6 +108,7 @@ void LowerDaemon::stop() {
 
 LowerCounters LowerDaemon::counters() const {
   LowerCounters c = counters_;
+  if (fetcher_) c.notifications = fetcher_->stats().notifications;
   c.superseded += superseded_stored_;
   if (records_) {
     const RecordWriterStats stats = records_->stats();
@@ -104,162 +117,55 @@ LowerCounters LowerDaemon::counters() const {
   return c;
 }
 
-void LowerDaemon::schedule_poll(std::chrono::milliseconds delay) {
-  poll_timer_.expires_after(delay);
-  poll_timer_.async_wait([this](const boost::system::error_code& ec) {
-    if (ec || !running_) return;
-    poll();
-    schedule_poll(options_.poll_period);
-  });
+void LowerDaemon::on_connected(const FetcherSession& session) {
+  if (!cursor_) cursor_.emplace(session.acked_seq);
+  cursor_->raise_floor(session.acked_seq);
+  connected_ = true;
+  tls_ = session.tls;
+  spdlog::info("connected to {} as {} ({}); last handled seq {}", session.server, session.login,
+               session.tls.empty() ? std::string("no TLS") : session.tls, cursor_->floor());
+  queue_sweep();
+  generation_ = fetcher_->resume(cursor_->floor(), cursor_->handled(), true);
 }
 
-void LowerDaemon::check_login() {
-  const LoginCheck check = lower::check_login(*conn_);
-  if (const std::optional<std::string> refusal = login_refusal(check, options_.robot_id)) {
-    drop_connection(*refusal);
-    throw cli::UsageError(*refusal);
+void LowerDaemon::on_fetched(FetchResult result) {
+  // The database answered, whatever the answer is for.
+  last_db_ok_ = std::chrono::steady_clock::now();
+  if (stopped_for_db_) {
+    spdlog::info("database reachable again");
+    record_event("database_back", "wheels move again on the next valid command");
+    stopped_for_db_ = false;
   }
-  if (!check.mapped_robot && !login_warned_) {
-    login_warned_ = true;
-    spdlog::warn(
-        "login {0} is no robot's login and bypasses row-level security: it could read and ack "
-        "any robot's commands; give robot {1} a login of its own (relay-db add-login robot NAME "
-        "--robot {1})",
-        check.login, options_.robot_id);
-  }
-}
-
-bool LowerDaemon::ensure_connected() {
-  if (store_ && conn_ && conn_->ok()) return true;
-  try {
-    conn_.emplace(options_.dsn);
-    check_login();
-    store_.emplace(*conn_, options_.robot_id);
-    const std::int64_t acked = store_->last_handled_seq();
-    if (!cursor_) cursor_.emplace(acked);
-    cursor_->raise_floor(acked);
-    if (options_.notify) {
-      conn_->listen(db::kCommandsChannel);
-      arm_notify();
-    }
-    spdlog::info("connected to {} as {}; last handled seq {}", conn_->redacted_dsn(), conn_->user(),
-                 cursor_->floor());
-    queue_sweep();
-    return true;
-  } catch (const db::DbError& e) {
-    if (e.sqlstate() == kUndefinedTable || e.sqlstate() == kUndefinedColumn) {
-      // Reachable, but older than this relay-lower: retrying cannot help, and moving without
-      // acks or history is not an option. The caller's run_main turns this into exit 1.
-      drop_connection(e.what());
-      throw std::runtime_error("the database's schema is older than relay-lower (" +
-                               db::one_line(e.what()) + "): run relay-db migrate");
-    }
-    drop_connection(e.what());
-    return false;
-  }
-}
-
-void LowerDaemon::drop_connection(const std::string& why) {
-  ++counters_.db_errors;
-  if (store_ || counters_.db_errors == 1) spdlog::warn("database: {}", why);
-  if (notify_socket_) {
-    notify_socket_->cancel();
-    notify_socket_->close();
-    notify_socket_.reset();
-  }
-  store_.reset();
-  conn_.reset();
-}
-
-void LowerDaemon::arm_notify() {
-  if (notify_socket_) {
-    notify_socket_->cancel();
-    notify_socket_->close();
-  }
-  // A duplicate descriptor: libpq keeps ownership of its socket. A fresh registration each time,
-  // because libpq reads the socket itself and an edge-triggered wait could miss data it left.
-  notify_socket_.emplace(io_, ::dup(conn_->socket()));
-  notify_socket_->async_wait(boost::asio::posix::stream_descriptor::wait_read,
-                             [this](const boost::system::error_code& ec) {
-                               if (ec || !running_ || !conn_) return;
-                               // The command first, the re-registration after: this is the
-                               // latency path from a commit to the wheels.
-                               if (take_notifications()) poll();
-                               if (running_ && conn_ && notify_socket_) arm_notify();
-                             });
-}
-
-bool LowerDaemon::take_notifications() {
-  bool ours = false;
-  try {
-    while (auto n = conn_->next_notification()) {
-      ++counters_.notifications;
-      ours = ours || n->payload == robot_payload_;
-    }
-  } catch (const db::DbError& e) {
-    drop_connection(e.what());
-    return false;
-  }
-  return ours;
-}
-
-void LowerDaemon::drain_notifications() {
-  if (take_notifications()) {
-    // Poll again soon; the periodic poll stays scheduled as the guaranteed path.
-    boost::asio::post(io_, [this] {
-      if (running_) poll();
-    });
-  }
-}
-
-void LowerDaemon::poll() {
+  if (result.generation != generation_ || !cursor_) return;  // read for an older cursor
   ++counters_.polls;
-  if (!ensure_connected()) return;
-  try {
-    flush_acks();
-    const bool more = read_commands();
-    flush_acks();
-    if (more && !continuation_posted_) {
-      // The next turn at once, not after a poll period, but after whatever else the loop holds
-      // (CAN frames, the heartbeat, the watchdog).
-      continuation_posted_ = true;
-      boost::asio::post(io_, [this] {
-        continuation_posted_ = false;
-        if (running_) poll();
-      });
-    }
-    // A notification that arrived while this poll ran may announce a commit the fetch did not
-    // see yet: drain_notifications() polls again for it rather than dropping it.
-    drain_notifications();
-  } catch (const db::ConnectionError& e) {
-    drop_connection(e.what());
-  } catch (const db::DbError& e) {
-    // A statement the server refused (e.g. privileges): not a connection problem, but the
-    // robot cannot make progress either, so it is logged every time.
-    ++counters_.db_errors;
-    spdlog::error("poll: {}", e.what());
-  }
+  const TimePoint received_at = system_now();
+  FetchedCommands& fetched = result.commands;
+  BatchPlan plan = plan_batch(validator_, fetched.rows, cursor_->floor(), fetched.db_now);
+  const bool more =
+      cursor_->record_batch(fetched.rows, plan.execute.has_value(), options_.fetch_limit);
+  handle_plan(std::move(plan), received_at, fetched.db_now);
+  flush_acks();
+  // With older rows waiting the next turn is read at once, judged after whatever else the loop
+  // holds (CAN frames, the heartbeat, the watchdog).
+  generation_ = fetcher_->resume(cursor_->floor(), cursor_->handled(), more);
 }
 
-bool LowerDaemon::read_commands() {
-  int budget = std::max(options_.rows_per_turn, options_.fetch_limit);
-  while (true) {
-    FetchedCommands fetched =
-        store_->fetch(cursor_->floor(), cursor_->handled(), options_.fetch_limit);
-    const TimePoint received_at = system_now();
-    last_db_ok_ = std::chrono::steady_clock::now();
-    if (stopped_for_db_) {
-      spdlog::info("database reachable again");
-      record_event("database_back", "wheels move again on the next valid command");
-      stopped_for_db_ = false;
-    }
-    BatchPlan plan = plan_batch(validator_, fetched.rows, cursor_->floor(), fetched.db_now);
-    const bool more =
-        cursor_->record_batch(fetched.rows, plan.execute.has_value(), options_.fetch_limit);
-    handle_plan(std::move(plan), received_at, fetched.db_now);
-    budget -= static_cast<int>(fetched.rows.size());
-    if (!more || budget <= 0) return more;
+void LowerDaemon::on_failed(const FetcherFailure& failure) {
+  ++counters_.db_errors;
+  switch (failure.what) {
+    case FetcherFailure::What::kStatement:
+      // Not a connection problem, but the robot cannot make progress either: logged each time.
+      spdlog::error("poll: {}", failure.message);
+      return;
+    case FetcherFailure::What::kLost:
+      spdlog::warn("database: {}", failure.message);
+      break;
+    case FetcherFailure::What::kConnect:
+      if (connected_ || counters_.db_errors == 1) spdlog::warn("database: {}", failure.message);
+      break;
   }
+  connected_ = false;
+  tls_.clear();
 }
 
 void LowerDaemon::handle_plan(BatchPlan plan, TimePoint received_at, TimePoint db_now) {
@@ -340,7 +246,7 @@ void LowerDaemon::schedule_sweep() {
   sweep_timer_.expires_after(options_.late_row_sweep_period);
   sweep_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || !running_) return;
-    if (store_) queue_sweep();
+    if (connected_) queue_sweep();
     schedule_sweep();
   });
 }

@@ -176,7 +176,11 @@ void RecordWriter::run() {
     try {
       if (!conn || !conn->ok()) {
         store.reset();
-        conn.emplace(dsn_);
+        if (options_.session) {
+          conn.emplace(dsn_, *options_.session);
+        } else {
+          conn.emplace(dsn_);
+        }
         store.emplace(*conn, robot_id_);
       }
       try {

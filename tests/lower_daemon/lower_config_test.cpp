@@ -113,7 +113,8 @@ TEST_F(SigningConfigTest, SignaturesAreRequiredByDefaultAndNeedAKey) {
   EXPECT_TRUE(defaults.signing.require_signatures);
   EXPECT_FALSE(defaults.signing.allow_unsigned_stop);
   EXPECT_EQ(usage_error("{}").rfind("signing.trusted_keys is empty", 0), 0u) << usage_error("{}");
-  EXPECT_THROW(load_signing_policy(LowerConfig{}.signing), cli::UsageError);
+  const LowerConfig built_in;
+  EXPECT_THROW(load_signing_policy(built_in.signing), cli::UsageError);
   // Explicitly unsigned: no key needed.
   const SigningPolicy lax = load_signing_policy(
       load_lower_config(config(R"({"signing": {"require_signatures": false}})")).signing);

@@ -525,8 +525,11 @@ TEST_F(LowerDaemonTest, ASignedRowRunsAndTheSameRowChangedInTheDatabaseDoesNot) 
   issue(1, {0.1 + 0.2, -1.0 / 3.0, 0.7});
   ASSERT_TRUE(run_until(io_, [&] { return ack_count(admin, 1) == 1; }));
   EXPECT_EQ(ack_status(admin, 1, 1), "executed") << reason_of(admin, 1, 1);
+  // Changed before it commits: the fetch runs on a thread of its own and may read any commit.
+  admin.exec("BEGIN");
   issue(2, {0.1, 0.0, 0.0});
   admin.exec("UPDATE commands SET vx_mps = 0.5 WHERE robot_id = 1 AND seq = 2");
+  admin.exec("COMMIT");
   ASSERT_TRUE(run_until(io_, [&] { return ack_count(admin, 1) == 2; }));
   EXPECT_EQ(ack_status(admin, 1, 2), "rejected");
   EXPECT_NE(reason_of(admin, 1, 2).find("bad signature"), std::string::npos);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "relay/db/session_options.hpp"
 #include "relay/lower/command_validator.hpp"
 #include "relay/lower/signing_policy.hpp"
 #include "relay/mecanum/mecanum_params.hpp"
@@ -30,6 +31,10 @@ struct LowerConfig {
   // The wheels stop when the database has not answered for this long.
   std::chrono::milliseconds db_timeout{500};
   std::chrono::milliseconds feedback_period{100};
+  // "database": both sessions' timeouts and keepalives, and how long a fetch may go unanswered
+  // before its connection is replaced (reply_limit_ms).
+  db::SessionOptions session;
+  std::chrono::milliseconds reply_limit{1000};
   std::string can = "slcan:/dev/ttyACM0@500000";
   std::vector<std::uint8_t> node_ids{1, 2, 3, 4};
   double profile_acceleration_rpm_per_s = 4000.0;

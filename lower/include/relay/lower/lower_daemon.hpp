@@ -2,7 +2,6 @@
 
 #include <array>
 #include <boost/asio/io_context.hpp>
-#include <boost/asio/posix/stream_descriptor.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <memory>
@@ -11,8 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "relay/db/connection.hpp"
+#include "relay/db/session_options.hpp"
 #include "relay/lower/command_cursor.hpp"
+#include "relay/lower/command_fetcher.hpp"
 #include "relay/lower/command_selector.hpp"
 #include "relay/lower/command_store.hpp"
 #include "relay/lower/command_validator.hpp"
@@ -29,12 +29,15 @@ struct LowerDaemonOptions {
   bool notify = true;
   std::chrono::milliseconds db_timeout{500};
   std::chrono::milliseconds feedback_period{100};
-  // Rows per fetch, and rows judged per turn of the loop at most: a backlog with no valid row
-  // is read in turns of this size, each posted at once after the last, so the CAN loop and the
+  // Rows per fetch, each fetch judged in one turn of the loop: a backlog with no valid row is
+  // read in turns of this size, the next fetched while the loop runs, so the CAN loop and the
   // heartbeat the drives watch are never held up for long (an Ed25519 verification costs about
-  // 0.1 ms on the robot-class machine here: 256 rows with bad signatures, 27 ms).
+  // 0.1 ms on the robot-class machine here: 64 rows with bad signatures, 7 ms).
   int fetch_limit = 64;
-  int rows_per_turn = 256;
+  // Both connections' timeouts and keepalives, and how long a fetch may go unanswered before
+  // its connection is replaced.
+  db::SessionOptions session;
+  std::chrono::milliseconds reply_limit{1000};
   // How often rows committed below the handled seqs are looked for (on the record writer's
   // thread), and how many seqs below the last handled one that looks at.
   std::chrono::milliseconds late_row_sweep_period{5000};
@@ -52,13 +55,14 @@ struct LowerCounters {
   std::int64_t db_errors = 0;
 };
 
-// The lower computer's loop on one io_context: poll the robot's commands every poll_period (and
-// at once when a NOTIFY arrives), newest first; drive the newest valid one, ack every row
-// (everything older than the one that runs superseded in one statement), record motor
-// feedback, and stop the wheels when the running command's lease expires or the database has
-// not answered for db_timeout. Acks and feedback are stored by a RecordWriter, so no commit
-// ever runs on this loop. At connect the login is checked against the robot id (a mismatch is
-// a cli::UsageError: exit 2).
+// The lower computer's loop on one io_context: the robot's commands are read every poll_period
+// (and at once when a NOTIFY arrives), newest first, by a CommandFetcher on a thread of its own;
+// the loop drives the newest valid one, acks every row (everything older than the one that
+// runs superseded in one statement), records motor feedback, and stops the wheels when the
+// running command's lease expires or no fetch has answered for db_timeout. Acks and feedback
+// are stored by a RecordWriter, so neither a query nor a commit ever runs on this loop and a
+// dead link cannot delay the watchdog or the CAN heartbeat. At connect the login is checked
+// against the robot id (a mismatch is a cli::UsageError: exit 2).
 class LowerDaemon {
  public:
   LowerDaemon(boost::asio::io_context& io, LowerDaemonOptions options, CommandValidator validator,
@@ -84,22 +88,16 @@ class LowerDaemon {
   LowerCounters counters() const;
   // -1 until the first connection has read it from the database.
   std::int64_t last_handled_seq() const { return cursor_ ? cursor_->floor() : -1; }
-  bool database_ok() const { return store_.has_value(); }
+  bool database_ok() const { return connected_; }
+  // The TLS protocol and cipher of the fetch session ("" when unencrypted or not connected).
+  const std::string& session_tls() const { return tls_; }
 
  private:
-  void schedule_poll(std::chrono::milliseconds delay);
-  void poll();
-  // Reads one turn's worth of rows; true when older rows still wait (the next turn is posted).
-  bool read_commands();
-  void check_login();
+  void on_connected(const FetcherSession& session);
+  void on_fetched(FetchResult result);
+  void on_failed(const FetcherFailure& failure);
   void schedule_sweep();
   void queue_sweep();
-  bool ensure_connected();
-  void drop_connection(const std::string& why);
-  void arm_notify();
-  void drain_notifications();
-  // Reads what the server sent; true when a notification was for this robot.
-  bool take_notifications();
   void handle_plan(BatchPlan plan, TimePoint received_at, TimePoint db_now);
   void flush_acks();
   void on_watchdog();
@@ -110,18 +108,16 @@ class LowerDaemon {
   LowerDaemonOptions options_;
   CommandValidator validator_;
   MotionOutput& output_;
-  boost::asio::steady_timer poll_timer_;
   boost::asio::steady_timer watchdog_timer_;
   boost::asio::steady_timer feedback_timer_;
   boost::asio::steady_timer sweep_timer_;
-  std::optional<boost::asio::posix::stream_descriptor> notify_socket_;
 
-  std::optional<db::Connection> conn_;
-  std::optional<CommandStore> store_;    // the fetch path: this thread, LISTEN, no commits
-  std::optional<RecordWriter> records_;  // acks and feedback: their own thread and connection
-  std::optional<CommandCursor> cursor_;  // unknown until the first successful connection
-  bool continuation_posted_ = false;     // the next turn of a backlog is queued on the loop
-  bool login_warned_ = false;
+  std::optional<CommandFetcher> fetcher_;  // the read path: its own thread and connection
+  std::optional<RecordWriter> records_;    // acks and feedback: their own thread and connection
+  std::optional<CommandCursor> cursor_;    // unknown until the first successful connection
+  std::uint64_t generation_ = 0;           // of the cursor state the fetcher last got
+  bool connected_ = false;
+  std::string tls_;
   // fault_resets whose acks wait for the drives: the late-row sweep must not take their seqs.
   std::set<std::int64_t> resets_pending_;
   std::int64_t superseded_stored_ = 0;  // by record writers already gone
@@ -133,7 +129,6 @@ class LowerDaemon {
   std::optional<std::chrono::steady_clock::time_point> lease_deadline_;
   std::int64_t lease_seq_ = 0;
   std::chrono::steady_clock::time_point last_db_ok_;
-  std::string robot_payload_;  // the NOTIFY payload that means this robot
   bool stopped_for_db_ = false;
   bool running_ = false;
   LowerCounters counters_;

@@ -5,10 +5,12 @@
 #include <cstdint>
 #include <deque>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "relay/db/session_options.hpp"
 #include "relay/lower/command_store.hpp"
 
 namespace relay::lower {
@@ -20,6 +22,8 @@ struct RecordWriterOptions {
   std::size_t max_pending_feedback = 4000;
   std::chrono::milliseconds retry_initial{50};
   std::chrono::milliseconds retry_max{1000};
+  // Timeouts and keepalives of the writer's session (none: libpq's defaults).
+  std::optional<db::SessionOptions> session;
 };
 
 struct RecordWriterStats {
