@@ -9,10 +9,12 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "relay/cli/cli.hpp"
 #include "relay/cli/shutdown_trigger.hpp"
 #include "relay/db/dsn.hpp"
+#include "relay/db/tls_policy.hpp"
 #include "relay/host/camera_pipeline.hpp"
 #include "relay/host/host_config.hpp"
 #include "relay/host/host_daemon.hpp"
@@ -42,6 +44,30 @@ std::shared_ptr<const signing::CommandSigner> load_command_signer(
     return std::make_shared<const signing::CommandSigner>(signing::load_signer(*key_file));
   } catch (const std::exception& e) {
     throw cli::UsageError(std::string("config key \"signing.key_file\": ") + e.what());
+  }
+}
+
+// The first session, before anything is read from the laser: an unreachable database is waited
+// for (a host may boot before it), but a setup that cannot work is not retried forever: a TLS
+// or DSN mistake is exit 2, a server that refuses this login exit 1.
+db::Connection connect_at_start(const std::string& dsn, const db::SessionOptions& session) {
+  auto delay = std::chrono::milliseconds(200);
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return db::Connection(dsn, session);
+    } catch (const db::ConnectionError& e) {
+      switch (db::classify_connect_failure(e.what())) {
+        case db::ConnectFailure::kConfiguration:
+          throw cli::UsageError(db::one_line(e.what()));
+        case db::ConnectFailure::kRefused:
+          throw std::runtime_error(db::one_line(e.what()));
+        case db::ConnectFailure::kTransient:
+          spdlog::warn("database not reachable yet (attempt {}): {}", attempt, e.what());
+          break;
+      }
+    }
+    std::this_thread::sleep_for(delay);
+    delay = std::min(delay * 2, std::chrono::milliseconds(2000));
   }
 }
 
@@ -95,17 +121,17 @@ int run_daemon(const std::vector<std::string>& args) {
   config.daemon.commands.robot_id = config.daemon.robot_id;
   config.outbox.signer = load_command_signer(config.signing_key_file);
   config.outbox.dsn = db::resolve_dsn(config.db, db::LoginKind::kHost);
+  if (const std::optional<std::string> problem = db::tls_configuration_problem(config.outbox.dsn)) {
+    throw cli::UsageError("database: " + *problem);
+  }
+  config.session.application_name = "relay-host robot " + std::to_string(config.daemon.robot_id);
+  config.outbox.session = config.session;
 
   std::int64_t last_frame_seq = 0;
   {
     // A relay_writer login is enough for everything here. The run's scan seqs start after every
     // one an earlier run stored or assigned; command seqs are the database's to assign.
-    db::Connection conn = db::connect_with_retry(
-        config.outbox.dsn,
-        {std::chrono::milliseconds(200), std::chrono::milliseconds(2000), 2.0, 15},
-        [](int attempt, const std::string& error) {
-          spdlog::warn("database not reachable yet (attempt {}): {}", attempt, error);
-        });
+    db::Connection conn = connect_at_start(config.outbox.dsn, config.session);
     config.outbox.run = outbox::start_host_run(conn, config.daemon.robot_id);
     config.daemon.first_scan_seq = config.outbox.run->first_scan_seq;
     last_frame_seq = conn.exec(

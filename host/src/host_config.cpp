@@ -4,6 +4,7 @@
 
 #include "relay/cli/cli.hpp"
 #include "relay/cli/json_config.hpp"
+#include "relay/db/session_config.hpp"
 
 namespace relay::host {
 
@@ -100,6 +101,10 @@ HostConfig load_host_config(const std::filesystem::path& file) {
       outbox.get_int("max_sensor_rows", static_cast<int>(c.outbox.max_sensor_rows), 10, 10000000));
   c.outbox.paper_points = outbox.get_bool("paper_points", c.outbox.paper_points);
   outbox.finish();
+
+  cli::JsonConfig database = j.section("database");
+  c.session = db::read_session_options(database, c.session);
+  database.finish();
 
   cli::JsonConfig camera = j.section("camera");
   c.camera.source = camera.get_string("source", c.camera.source);

@@ -187,7 +187,8 @@ bool Outbox::ensure_connection() {
   conn_.reset();
   connected_ = false;
   try {
-    db::Connection conn(options_.dsn);
+    db::Connection conn = options_.session ? db::Connection(options_.dsn, *options_.session)
+                                           : db::Connection(options_.dsn);
     conn.exec(create_staging_sql());
     conn_.emplace(std::move(conn));
     connected_ = true;

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "relay/db/session_options.hpp"
 #include "relay/host/host_daemon.hpp"
 #include "relay/outbox/outbox.hpp"
 
@@ -27,6 +28,8 @@ struct HostConfig {
   // limits.max_speed_mps: the robot's limit (relay-lower's default), which platform.speed_mps
   // must not exceed, or every motion command would be rejected.
   double max_speed_mps = 0.6;
+  // "database": the sessions' timeouts and keepalives (README: "database" keys).
+  db::SessionOptions session;
 };
 
 // Reads a JSON config file (unknown keys and bad values are cli::UsageError naming the key),

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "relay/db/connection.hpp"
+#include "relay/db/session_options.hpp"
 #include "relay/outbox/host_run.hpp"
 #include "relay/outbox/records.hpp"
 #include "relay/signing/command_signature.hpp"
@@ -42,6 +43,10 @@ struct OutboxOptions {
   std::optional<HostRun> run;
   // Signs every command in the form it is stored; null: commands are stored unsigned.
   std::shared_ptr<const signing::CommandSigner> signer;
+  // Timeouts and keepalives of the outbox's session (none: libpq's defaults). With them a link
+  // that drops silently fails the transaction in flight within tcp_user_timeout; the batch
+  // stays queued and is sent again on a new connection.
+  std::optional<db::SessionOptions> session;
   db::BackoffPolicy reconnect{std::chrono::milliseconds(100), std::chrono::milliseconds(2000), 2.0,
                               1};
 };
