@@ -14,6 +14,7 @@
 #include <string>
 
 #include "relay/cli/cli.hpp"
+#include "relay/sim_drive/frame_log.hpp"
 #include "relay/sim_drive/sim_drive_options.hpp"
 #include "relay/sim_drive/slcan_pty_bridge.hpp"
 #include "relay/sim_robot/path_plot.hpp"
@@ -50,7 +51,10 @@ int run(int argc, char** argv) {
       "duration-s", po::value<double>(), "stop after this many seconds (default: until signalled)")(
       "path-png", po::value<std::string>(), "write the robot's path over the world at exit")(
       "scan-png", po::value<std::string>(), "write the last scan at exit")(
-      "summary-json", po::value<std::string>(), "write the run's figures as JSON at exit");
+      "summary-json", po::value<std::string>(), "write the run's figures as JSON at exit")(
+      "frame-log", po::value<std::string>(),
+      "log every CAN frame the drives receive (host_time_us,cob_id,dlc,data), as "
+      "relay-sim-drive does");
   relay::cli::add_common_options(options);
   std::vector<std::string> args(argv + 1, argv + argc);
   po::variables_map vm;
@@ -95,6 +99,13 @@ int run(int argc, char** argv) {
 
   boost::asio::io_context io;
   relay::sim_robot::RobotSimulator robot(io, scenario, config);
+  std::optional<relay::sim_drive::FrameLog> frame_log;
+  if (vm.count("frame-log")) {
+    if (vm["frame-log"].as<std::string>().empty()) throw UsageError("--frame-log needs a path");
+    frame_log.emplace(vm["frame-log"].as<std::string>());
+    robot.drives().set_receive_tap(
+        [&frame_log](const relay::can::CanFrame& frame) { frame_log->write(frame); });
+  }
   relay::sim_drive::SlcanPtyBridge bridge(io, robot.drives(), vm["pty"].as<std::string>());
   std::cout << "laser on 127.0.0.1:" << robot.laser().port() << ", SLCAN adapter on "
             << vm["pty"].as<std::string>() << " -> " << bridge.slave_path() << std::endl;
