@@ -13,6 +13,7 @@ constexpr const char* kUsage =
     "  add-login KIND NAME  provision a host, robot, analyst or operator login (as the owner)\n"
     "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
     "  bench latency     commit-to-CAN latency through relay-lower, NOTIFY vs polling\n"
+    "  fault-report      figures of a fault injected into a running relay (the lab's tests)\n"
     "every command takes --db DSN (else $RELAY_DB, else the embedded cluster's login for it: "
     "owner for migrate and add-login, analyst for query, operator for command, host for the "
     "benchmarks), --log-level, --help\n";
@@ -30,6 +31,7 @@ int dispatch(const std::vector<std::string>& args) {
   if (command == "query") return dbcli::query_command(rest);
   if (command == "command") return dbcli::operator_command(rest);
   if (command == "add-login") return dbcli::add_login_command(rest);
+  if (command == "fault-report") return dbcli::fault_report_command(rest);
   if (command == "bench") {
     const std::vector<std::string> flags =
         rest.empty() ? rest : std::vector<std::string>(rest.begin() + 1, rest.end());

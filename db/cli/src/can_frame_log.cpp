@@ -60,6 +60,11 @@ std::int32_t target_of(const LoggedFrame& f) {
 
 }  // namespace
 
+std::optional<std::int32_t> rpdo1_target(const LoggedFrame& frame) {
+  if (!is_rpdo1(frame)) return std::nullopt;
+  return target_of(frame);
+}
+
 std::vector<LoggedFrame> read_can_frame_log(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read frame log " + path.string());

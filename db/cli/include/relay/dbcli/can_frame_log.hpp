@@ -18,6 +18,9 @@ struct LoggedFrame {
 // Throws std::runtime_error naming the file and line when a line is malformed.
 std::vector<LoggedFrame> read_can_frame_log(const std::filesystem::path& path);
 
+// The wheel target an RPDO1 (COB-ID 0x201..0x27F, six bytes) carries; empty for other frames.
+std::optional<std::int32_t> rpdo1_target(const LoggedFrame& frame);
+
 // One new set of wheel targets on the bus: the RPDO1s (COB-ID 0x201..0x27F, controlword then
 // the target velocity 0x60FF as int32, the mapping relay-lower configures) whose nonzero target
 // differs from the one last sent to that node, grouped so that each node appears once per

@@ -14,5 +14,6 @@ int add_login_command(const std::vector<std::string>& args);
 int operator_command(const std::vector<std::string>& args);
 int bench_writes_command(const std::vector<std::string>& args);
 int bench_latency_command(const std::vector<std::string>& args);
+int fault_report_command(const std::vector<std::string>& args);
 
 }  // namespace relay::dbcli
