@@ -7,3 +7,16 @@ foreach(lab_test tls robot_isolation lifecycle)
             $<TARGET_FILE:relay-db>)
   set_tests_properties(lab_${lab_test} PROPERTIES SKIP_RETURN_CODE 77 LABELS lab TIMEOUT 300)
 endforeach()
+
+# Faults across the lab with the whole relay running (tests/lab/faults.sh): each appends its
+# figures to lab_faults.csv here and checks them against the targets. One at a time: each runs
+# the relay's four processes and a database, and the figures are about a loop that must not stall.
+foreach(fault robot-cut-2s robot-cut-30s host-cut-30s db-restart db-down-at-start kill-lower
+        kill-host)
+  add_test(NAME lab_fault_${fault}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh ${PROJECT_SOURCE_DIR}/deploy
+            $<TARGET_FILE:relay-db> ${fault})
+  set_tests_properties(lab_fault_${fault} PROPERTIES SKIP_RETURN_CODE 77 LABELS lab TIMEOUT 300
+    RESOURCE_LOCK lab_relay)
+endforeach()
+
