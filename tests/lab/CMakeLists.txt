@@ -20,3 +20,10 @@ foreach(fault robot-cut-2s robot-cut-30s host-cut-30s db-restart db-down-at-star
     RESOURCE_LOCK lab_relay)
 endforeach()
 
+# relay-db bench latency --lab: the Unix-socket run on the embedded cluster and the TLS run across
+# a lab of its own, both in the CSVs (figures checked for sanity, never against the targets).
+add_test(NAME lab_bench_latency
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_latency_lab.sh ${PROJECT_SOURCE_DIR}/deploy
+          $<TARGET_FILE:relay-db> $<TARGET_FILE:relay-lower> $<TARGET_FILE:relay-sim-drive>)
+set_tests_properties(lab_bench_latency PROPERTIES SKIP_RETURN_CODE 77 LABELS lab TIMEOUT 300
+  RESOURCE_LOCK lab_relay)

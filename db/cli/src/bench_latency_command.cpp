@@ -3,19 +3,23 @@
 // robot's login, trusting the benchmark's key) picks them up by NOTIFY or by its 100 ms poll,
 // and relay-sim-drive (started here, the USB-CAN adapter on a pseudo-terminal) stamps each CAN
 // frame as it arrives. Beside it, the bare libpq round that is the floor; with --backlog, a stop
-// behind a backlog (bench_backlog.cpp).
+// behind a backlog (bench_backlog.cpp). With --lab DIR, the same modes run a second time across
+// a lab of deploy/lab: the writer in the lab's host namespace, relay-lower (and the simulated
+// adapter) in its robot namespace, both on TLS with verify-full, and the two runs side by side.
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -118,7 +122,27 @@ struct BenchSetup {
   std::optional<signing::CommandSigner> signer;
   fs::path public_key;
   fs::path lower_bin, sim_bin;
+  // With --lab: "unix" or "tls-lab", the CSV's first column and a suffix of the daemons' files;
+  // empty without --lab (the files and CSV as they always were).
+  std::string network;
+  std::vector<std::string> rig_wrapper;  // ip netns exec ROBOT_NS: the daemons on the robot
+  std::string listener_netns;            // the bare rounds' listener: on the robot too
+  // Called once relay-lower is up in a robot mode (the lab reports its sessions' TLS here).
+  std::function<void(std::int32_t robot)> on_rig_up;
 };
+
+std::string csv_prefix(const BenchSetup& setup) {
+  return setup.network.empty() ? "" : setup.network + ",";
+}
+
+std::string file_suffix(const BenchSetup& setup) {
+  return setup.network.empty() || setup.network == "unix" ? "" : "-" + setup.network;
+}
+
+// "notify", or "tls-lab notify" in a run beside another.
+std::string label(const BenchSetup& setup, const std::string& mode) {
+  return setup.network.empty() ? mode : setup.network + " " + mode;
+}
 
 // One mode against a freshly started relay-lower and simulator: commands one at a time, each
 // after the previous one's ack and a random pause, so commits fall at every phase of the poll.
@@ -135,15 +159,19 @@ ModeRun run_robot_mode(const BenchSetup& setup, bool notify, int count, std::int
   // after.
   std::optional<NotifyRound> bare_before;
   if (bare_ms != nullptr) {
-    bare_before.emplace(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer);
+    bare_before.emplace(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer,
+                        kProbeTtl, setup.listener_netns);
   }
-  const std::string mode = notify ? "notify" : "poll";
-  RobotRig rig({setup.lower_bin, setup.sim_bin, work, mode, robot, setup.robot_dsn(robot),
-                setup.public_key, notify});
+  const std::string mode_name = notify ? "notify" : "poll";
+  const std::string mode = label(setup, mode_name);
+  RobotRig rig({setup.lower_bin, setup.sim_bin, work, mode_name + file_suffix(setup), robot,
+                setup.robot_dsn(robot), setup.public_key, notify, setup.rig_wrapper});
+  if (setup.on_rig_up) setup.on_rig_up(robot);
 
   std::optional<NotifyRound> bare_after;
   if (bare_ms != nullptr) {
-    bare_after.emplace(setup.writer_dsn, setup.robot_dsn(robot + 2), robot + 2, *setup.signer);
+    bare_after.emplace(setup.writer_dsn, setup.robot_dsn(robot + 2), robot + 2, *setup.signer,
+                       kProbeTtl, setup.listener_netns);
   }
   db::Connection writer(setup.writer_dsn);
   std::mt19937 random(static_cast<unsigned>(last_stored_seq(writer, robot)));
@@ -197,7 +225,7 @@ ModeRun run_robot_mode(const BenchSetup& setup, bool notify, int count, std::int
                              " bursts of new wheel targets on the bus (frame log " +
                              frames_file.string() + ")");
   }
-  ModeRun run{mode,
+  ModeRun run{mode_name,
               notify ? "relay-lower woken by NOTIFY, 100 ms poll as the fallback"
                      : "relay-lower polling every 100 ms (--no-notify, the paper's way)",
               {},
@@ -223,9 +251,9 @@ ModeRun run_robot_mode(const BenchSetup& setup, bool notify, int count, std::int
         static_cast<double>(sent_us.at(probes[i].seq) - probes[i].commit_us) / 1000.0;
     run.latency_ms.push_back(ms);
     run.sent_ms.push_back(sent_ms);
-    samples_csv << mode << "," << probes[i].seq << "," << probes[i].commit_us << ","
-                << sent_us.at(probes[i].seq) << "," << fixed(sent_ms, 3) << "," << arrived_us << ","
-                << fixed(ms, 3) << "\n";
+    samples_csv << csv_prefix(setup) << mode_name << "," << probes[i].seq << ","
+                << probes[i].commit_us << "," << sent_us.at(probes[i].seq) << ","
+                << fixed(sent_ms, 3) << "," << arrived_us << "," << fixed(ms, 3) << "\n";
   }
   run.stats = summarize(run.latency_ms);
   run.sent_stats = summarize(run.sent_ms);
@@ -256,6 +284,267 @@ fs::path bench_key(const fs::path& dir, std::optional<signing::CommandSigner>& s
   return dir / (id + ".pub");
 }
 
+// What the benchmark needs of a lab of deploy/lab, from its lab.json.
+struct Lab {
+  fs::path dir;
+  std::string name;
+  std::string host_ns, robot_ns;  // the writer runs in the first, the daemons in the second
+  std::string host_addr, robot_addr;
+  std::string owner_dsn;  // the superuser on the cluster's Unix socket: reads pg_stat_ssl
+  std::string host_dsn;
+  std::map<std::int32_t, std::string> robot_dsn;  // dsn.robot_<id>
+};
+
+// Every problem with the lab is one line and exit 2: a missing or unreadable lab.json, one that
+// lacks a login the run needs, namespaces that are gone.
+Lab read_lab(const fs::path& dir, const std::vector<std::int32_t>& robots) {
+  const fs::path file = dir / "lab.json";
+  std::ifstream in(file);
+  if (!in) {
+    throw cli::UsageError("--lab: cannot read " + file.string() +
+                          " (a directory made by deploy/lab up)");
+  }
+  Lab lab;
+  std::string key;
+  auto text = [&key](const nlohmann::json& j, const char* a, const char* b) {
+    key = std::string(a) + "." + b;
+    return j.at(a).at(b).get<std::string>();
+  };
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    key = "dir";
+    lab.dir = j.at("dir").get<std::string>();
+    key = "name";
+    lab.name = j.at("name").get<std::string>();
+    lab.host_ns = text(j, "netns", "host");
+    lab.robot_ns = text(j, "netns", "robot");
+    lab.host_addr = text(j, "addr", "host");
+    lab.robot_addr = text(j, "addr", "robot");
+    lab.owner_dsn = text(j, "dsn", "owner");
+    lab.host_dsn = text(j, "dsn", "host");
+    for (const std::int32_t id : robots) {
+      const std::string k = "robot_" + std::to_string(id);
+      if (!j.at("dsn").contains(k)) {
+        std::string ids;
+        for (const std::int32_t r : robots) ids += " " + std::to_string(r);
+        throw cli::UsageError(
+            "--lab: " + file.string() + " has no login for robot " + std::to_string(id) + " (dsn." +
+            k + "): bring the lab up with the benchmark's robots, deploy/lab up" + ids);
+      }
+      lab.robot_dsn[id] = text(j, "dsn", k.c_str());
+    }
+  } catch (const cli::UsageError&) {
+    throw;
+  } catch (const nlohmann::json::parse_error& e) {
+    throw cli::UsageError("--lab: " + file.string() + " is not JSON: " + db::one_line(e.what()));
+  } catch (const nlohmann::json::exception& e) {
+    throw cli::UsageError("--lab: " + file.string() + " has no usable \"" + key +
+                          "\": " + db::one_line(e.what()));
+  }
+  for (const std::string& ns : {lab.host_ns, lab.robot_ns}) {
+    if (!fs::exists("/run/netns/" + ns)) {
+      throw cli::UsageError("--lab: network namespace " + ns + " of lab " + lab.name +
+                            " does not exist (is the lab up? deploy/lab status " + lab.name + ")");
+    }
+  }
+  return lab;
+}
+
+// `ip`, which places the daemons in the robot's namespace.
+fs::path find_ip() {
+  std::vector<std::string> dirs;
+  if (const char* path = std::getenv("PATH")) dirs = cli::split_list(path, ':');
+  for (const char* d : {"/usr/sbin", "/sbin", "/usr/bin", "/bin"}) dirs.emplace_back(d);
+  for (const std::string& dir : dirs) {
+    if (is_executable(fs::path(dir) / "ip")) return fs::path(dir) / "ip";
+  }
+  throw cli::UsageError("--lab: ip (iproute2) not found");
+}
+
+// Runs `f` on a thread of its own that has joined network namespace `ns` first, and waits for
+// it: every connection `f` opens, and every thread and process it starts, is on that machine,
+// while this thread (and the rest of the process) stays where it was.
+template <class F>
+auto in_network_namespace(const std::string& ns, F&& f) -> decltype(f()) {
+  std::optional<decltype(f())> result;
+  std::exception_ptr error;
+  std::thread t([&] {
+    try {
+      enter_network_namespace(ns);
+      result.emplace(f());
+    } catch (...) {
+      error = std::current_exception();
+    }
+  });
+  t.join();
+  if (error) std::rethrow_exception(error);
+  return std::move(*result);
+}
+
+// "server 15 via Unix socket /x as relay_host_login, synchronous_commit=on"; throws when the
+// database is not migrated.
+std::string describe_server(db::Connection& check) {
+  if (check.exec("SELECT to_regclass('public.command_sequences') IS NOT NULL").text(0, 0) != "t") {
+    throw std::runtime_error(
+        "the database has no command_sequences table: run relay-db migrate first");
+  }
+  const std::string host =
+      check.host().starts_with("/") ? "Unix socket " + check.host() : "TCP " + check.host();
+  return "server " + std::to_string(check.server_version() / 10000) + " via " + host + " as " +
+         check.user() +
+         ", synchronous_commit=" + std::string(check.exec("SHOW synchronous_commit").text(0, 0));
+}
+
+// relay-lower's sessions as the server sees them (pg_stat_ssl, read as the lab's superuser):
+// "TLSv1.3, cipher TLS_AES_256_GCM_SHA384 (2 sessions of relay_robot_9000_login from
+// 10.213.1.3)".
+std::string robot_session_tls(const Lab& lab, std::int32_t robot) {
+  db::Connection owner(lab.owner_dsn);
+  db::Result r = owner.exec(
+      "SELECT CASE WHEN s.ssl THEN s.version || ', cipher ' || s.cipher || ', ' || s.bits || "
+      "' bits' ELSE 'NOT TLS' END, count(*), string_agg(DISTINCT host(a.client_addr), ',') "
+      "FROM pg_stat_activity a JOIN pg_stat_ssl s USING (pid) WHERE a.usename = $1 "
+      "GROUP BY 1 ORDER BY 1",
+      db::Params().add(robot_login(robot)));
+  if (r.rows() == 0) return "no session of " + robot_login(robot) + " found in pg_stat_ssl";
+  std::string line;
+  for (int i = 0; i < r.rows(); ++i) {
+    if (!line.empty()) line += "; ";
+    line += std::string(r.text(i, 0)) + " (" + std::string(r.text(i, 1)) + " session(s) of " +
+            robot_login(robot) + " from " + std::string(r.text(i, 2)) + ")";
+  }
+  return line;
+}
+
+// The modes, in the order given (a bare mode interleaved with notify already moved last),
+// against one database.
+std::vector<ModeRun> run_modes(const BenchSetup& setup, const std::vector<std::string>& modes,
+                               bool interleave_bare, int count, std::int32_t robot,
+                               const fs::path& work, std::ostream& samples_csv) {
+  std::vector<ModeRun> runs;
+  std::vector<double> bare_ms;
+  for (const std::string& m : modes) {
+    if (m == "bare") {
+      if (!interleave_bare) {
+        NotifyRound round(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer,
+                          kProbeTtl, setup.listener_netns);
+        for (int i = 0; i < count; ++i) {
+          bare_ms.push_back(round.measure_one());
+          std::this_thread::sleep_for(kAckLookPeriod);
+        }
+      }
+      ModeRun run{
+          "bare",  "bare libpq: COMMIT on one connection, NOTIFY wakes a second, which fetches",
+          bare_ms, {},
+          {},      {}};
+      for (std::size_t i = 0; i < run.latency_ms.size(); ++i) {
+        samples_csv << csv_prefix(setup) << "bare," << i + 1 << ",,,,,"
+                    << fixed(run.latency_ms[i], 3) << "\n";
+      }
+      run.stats = summarize(run.latency_ms);
+      spdlog::info("{}: {} rounds{}", label(setup, "bare"), run.latency_ms.size(),
+                   interleave_bare ? ", interleaved with the notify commands" : "");
+      runs.push_back(std::move(run));
+    } else {
+      runs.push_back(run_robot_mode(setup, m == "notify", count, robot, work, samples_csv,
+                                    m == "notify" && interleave_bare ? &bare_ms : nullptr));
+    }
+  }
+  return runs;
+}
+
+const ModeRun* find_run(const std::vector<ModeRun>& runs, const std::string& mode) {
+  for (const ModeRun& r : runs) {
+    if (r.mode == mode) return &r;
+  }
+  return nullptr;
+}
+
+// The notify line: frame leaving relay-lower against its targets and the bare round.
+void print_notify_line(const std::vector<ModeRun>& runs, bool interleave_bare,
+                       const std::string& prefix) {
+  const ModeRun* notify = find_run(runs, "notify");
+  const ModeRun* bare = find_run(runs, "bare");
+  if (notify == nullptr) return;
+  const SummaryStats& st = notify->sent_stats;
+  std::cout << prefix << "notify, frame leaving relay-lower: p50 " << fixed(st.median, 3)
+            << " ms (target <= 1 ms: " << (st.median <= 1.0 ? "met" : "missed") << "), p99 "
+            << fixed(st.p99, 3) << " ms (target <= 5 ms: " << (st.p99 <= 5.0 ? "met" : "missed")
+            << ")";
+  if (bare != nullptr) {
+    const double ratio = st.median / bare->stats.median;
+    std::cout << ", " << fixed(ratio, 2) << "x the bare round's p50 of "
+              << fixed(bare->stats.median, 3)
+              << " ms (target <= 1.5x: " << (ratio <= 1.5 ? "met" : "missed") << ")";
+    if (interleave_bare && bare->latency_ms.size() >= 2) {
+      // The rounds took turns: even ones on the listener connected before relay-lower.
+      std::vector<double> before, after;
+      for (std::size_t i = 0; i < bare->latency_ms.size(); ++i) {
+        (i % 2 == 0 ? before : after).push_back(bare->latency_ms[i]);
+      }
+      std::cout << " [bare p50 " << fixed(summarize(before).median, 3)
+                << " ms on the listener connected before relay-lower, "
+                << fixed(summarize(after).median, 3) << " ms on the one after]";
+    }
+  }
+  std::cout << "; at the adapter p50 " << fixed(notify->stats.median, 3) << " ms, p99 "
+            << fixed(notify->stats.p99, 3) << " ms; the paper's robot waited up to 100 ms\n";
+}
+
+// Each measured figure of a run: (mode, to, stats).
+struct Figure {
+  std::string mode, to;
+  const SummaryStats* stats;
+};
+
+std::vector<Figure> figures(const std::vector<ModeRun>& runs) {
+  std::vector<Figure> out;
+  for (const ModeRun& r : runs) {
+    if (r.mode == "bare") {
+      out.push_back({r.mode, "row fetched", &r.stats});
+    } else {
+      out.push_back({r.mode, "frame sent", &r.sent_stats});
+      out.push_back({r.mode, "frame at adapter", &r.stats});
+    }
+  }
+  return out;
+}
+
+std::string pass(bool ok) {
+  return ok ? "PASS" : "FAIL";
+}
+
+// Over TLS against the same run on the Unix socket: the issue's targets for the frame leaving
+// relay-lower woken by NOTIFY. Benchmark figures, printed, never an exit status.
+void print_lab_comparison(const std::vector<ModeRun>& unix_runs,
+                          const std::vector<ModeRun>& lab_runs) {
+  std::cout << "tls-lab against unix, p50 (and p99), tls-lab / unix:\n";
+  const std::vector<Figure> u = figures(unix_runs);
+  const std::vector<Figure> t = figures(lab_runs);
+  for (std::size_t i = 0; i < u.size() && i < t.size(); ++i) {
+    std::cout << "  " << t[i].mode << ", " << t[i].to << ": p50 " << fixed(t[i].stats->median, 3)
+              << " ms vs " << fixed(u[i].stats->median, 3) << " ms, "
+              << fixed(t[i].stats->median / u[i].stats->median, 2) << "x; p99 "
+              << fixed(t[i].stats->p99, 3) << " ms vs " << fixed(u[i].stats->p99, 3) << " ms, "
+              << fixed(t[i].stats->p99 / u[i].stats->p99, 2) << "x\n";
+  }
+  const ModeRun* tn = find_run(lab_runs, "notify");
+  const ModeRun* un = find_run(unix_runs, "notify");
+  if (tn == nullptr || un == nullptr) {
+    std::cout << "targets over TLS: not measured (they are the notify mode's)\n";
+    return;
+  }
+  const SummaryStats& ts = tn->sent_stats;
+  const double ratio = ts.median / un->sent_stats.median;
+  std::cout << "target tls-lab notify p50 <= 1 ms (frame leaving relay-lower): "
+            << pass(ts.median <= 1.0) << " (" << fixed(ts.median, 3) << " ms)\n"
+            << "target tls-lab notify p99 <= 5 ms (frame leaving relay-lower): "
+            << pass(ts.p99 <= 5.0) << " (" << fixed(ts.p99, 3) << " ms)\n"
+            << "target tls-lab notify p50 <= 2x the unix p50 of this run: " << pass(ratio <= 2.0)
+            << " (" << fixed(ratio, 2) << "x: " << fixed(ts.median, 3) << " ms vs "
+            << fixed(un->sent_stats.median, 3) << " ms)\n";
+}
+
 }  // namespace
 
 int bench_latency_command(const std::vector<std::string>& args) {
@@ -274,6 +563,10 @@ int bench_latency_command(const std::vector<std::string>& args) {
       "stop to the wheels and every row acked")(
       "robot-id", po::value<int>()->default_value(9000),
       "robot id of the probe commands; the bare rounds use the next two ids")(
+      "lab", po::value<std::string>(),
+      "also run the modes across the lab in DIR (deploy/lab up; its lab.json): the writer in "
+      "the lab's host namespace, relay-lower in its robot namespace, TLS with verify-full; "
+      "after the run on --db, and compared with it (needs root)")(
       "out", po::value<std::string>()->default_value("out/bench-latency"),
       "directory for the CSV, the PNGs, the key pair and the daemons' logs")(
       "lower-bin", po::value<std::string>(), "relay-lower to run (default: found automatically)")(
@@ -289,6 +582,9 @@ int bench_latency_command(const std::vector<std::string>& args) {
   }
   if (backlog > 0 && !vm["modes"].defaulted()) {
     throw cli::UsageError("--backlog runs on its own: leave out --modes");
+  }
+  if (backlog > 0 && vm.count("lab")) {
+    throw cli::UsageError("--lab runs the modes: leave out --backlog");
   }
   const int count = backlog > 0 && vm["count"].defaulted() ? kBacklogRounds : vm["count"].as<int>();
   if (count < 1 || count > 100000) throw cli::UsageError("--count must be between 1 and 100000");
@@ -311,6 +607,21 @@ int bench_latency_command(const std::vector<std::string>& args) {
   auto optional_flag = [&vm](const char* name) {
     return vm.count(name) ? std::optional(vm[name].as<std::string>()) : std::nullopt;
   };
+  auto has = [&modes](const char* m) {
+    return std::find(modes.begin(), modes.end(), m) != modes.end();
+  };
+  std::vector<std::int32_t> robots;
+  if (needs_robot) robots.push_back(robot);
+  if (has("bare")) robots.push_back(robot + 1);
+  if (has("bare") && has("notify")) robots.push_back(robot + 2);  // the second bare listener
+  // The lab is checked before anything runs: a bad one is one line, exit 2.
+  std::optional<Lab> lab;
+  fs::path ip_bin;
+  if (vm.count("lab")) {
+    lab = read_lab(vm["lab"].as<std::string>(), robots);
+    if (::geteuid() != 0) throw cli::UsageError("--lab needs root (network namespaces)");
+    ip_bin = find_ip();
+  }
   BenchSetup setup;
   if (needs_robot) {
     setup.lower_bin =
@@ -332,33 +643,57 @@ int bench_latency_command(const std::vector<std::string>& args) {
     return one_dsn_given ? dsn_for_user(writer, robot_login(id))
                          : db::resolve_dsn(std::nullopt, db::LoginKind::kRobot, id);
   };
-  auto has = [&modes](const char* m) {
-    return std::find(modes.begin(), modes.end(), m) != modes.end();
-  };
-  std::vector<std::int32_t> robots;
-  if (needs_robot) robots.push_back(robot);
-  if (has("bare")) robots.push_back(robot + 1);
-  if (has("bare") && has("notify")) robots.push_back(robot + 2);  // the second bare listener
   check_logins(setup, robots);
   {
     db::Connection check(setup.writer_dsn);
-    if (check.exec("SELECT to_regclass('public.command_sequences') IS NOT NULL").text(0, 0) !=
-        "t") {
-      throw std::runtime_error(
-          "the database has no command_sequences table: run relay-db migrate first");
-    }
-    const std::string host =
-        check.host().starts_with("/") ? "Unix socket " + check.host() : "TCP " + check.host();
     std::cout << "latency benchmark: "
               << (backlog > 0 ? std::to_string(count) + " rounds of a backlog of " +
                                     std::to_string(backlog) + " rows"
                               : std::to_string(count) + " commands per mode")
-              << ", server " << check.server_version() / 10000 << " via " << host << " as "
-              << check.user()
-              << ", synchronous_commit=" << check.exec("SHOW synchronous_commit").text(0, 0)
-              << "\n";
+              << ", " << describe_server(check) << "\n";
+  }
+  // The lab's side of the run: the same key, binaries and modes; its own logins, the writer on
+  // the host machine, the daemons and the bare rounds' listeners on the robot.
+  BenchSetup lab_setup = setup;
+  std::string robot_tls;
+  if (lab) {
+    setup.network = "unix";
+    lab_setup.network = "tls-lab";
+    lab_setup.writer_dsn = lab->host_dsn;
+    lab_setup.robot_dsn = [dsns = lab->robot_dsn](std::int32_t id) { return dsns.at(id); };
+    lab_setup.rig_wrapper = {ip_bin.string(), "netns", "exec", lab->robot_ns};
+    lab_setup.listener_netns = lab->robot_ns;
+    lab_setup.on_rig_up = [&robot_tls, &lab](std::int32_t id) {
+      if (robot_tls.empty()) robot_tls = robot_session_tls(*lab, id);
+    };
+    // The robot logins from the robot's machine, where relay-lower and the bare listeners
+    // connect from, so that the server never sees them from anywhere else.
+    in_network_namespace(lab->robot_ns, [&] {
+      for (const std::int32_t id : robots) {
+        try {
+          db::Connection c(lab_setup.robot_dsn(id));
+        } catch (const std::exception& e) {
+          throw std::runtime_error(db::one_line(e.what()) + " (robot " + std::to_string(id) +
+                                   "'s login of lab " + lab->name + ")");
+        }
+      }
+      return 0;
+    });
+    const std::string line = in_network_namespace(lab->host_ns, [&] {
+      db::Connection check(lab_setup.writer_dsn);
+      const std::string tls = check.tls_protocol().empty()
+                                  ? "NOT TLS"
+                                  : check.tls_protocol() + ", cipher " + check.tls_cipher();
+      return "across lab " + lab->name + " (writer on " + lab->host_ns + ", relay-lower on " +
+             lab->robot_ns + " at " + lab->robot_addr + "): " + describe_server(check) +
+             "\ntls-lab writer session: " + tls + " (" + check.user() + " from " + lab->host_addr +
+             ", PQsslAttribute)";
+    });
+    std::cout << line << "\n";
   }
   setup.public_key = bench_key(out_dir / "keys", setup.signer);
+  lab_setup.public_key = setup.public_key;
+  lab_setup.signer = setup.signer;
 
   if (backlog > 0) {
     BacklogOptions o;
@@ -367,119 +702,104 @@ int bench_latency_command(const std::vector<std::string>& args) {
     o.writer_dsn = setup.writer_dsn;
     o.signer = &*setup.signer;
     o.rig = {setup.lower_bin,        setup.sim_bin,    work, "backlog", robot,
-             setup.robot_dsn(robot), setup.public_key, true};
+             setup.robot_dsn(robot), setup.public_key, true, {}};
     o.out_dir = out_dir;
     run_backlog_bench(o);
     return cli::kExitOk;
   }
 
   std::ofstream samples_csv(out_dir / "samples.csv");
-  samples_csv << "mode,seq,commit_us,sent_us,sent_ms,arrived_us,arrived_ms\n";
-  std::vector<ModeRun> runs;
+  samples_csv << (lab ? "network," : "")
+              << "mode,seq,commit_us,sent_us,sent_ms,arrived_us,arrived_ms\n";
   const bool interleave_bare = has("bare") && has("notify");
   if (interleave_bare) {
     // Measured during the notify commands: reported after them.
     std::erase(modes, "bare");
     modes.push_back("bare");
   }
-  std::vector<double> bare_ms;
-  for (const std::string& m : modes) {
-    if (m == "bare") {
-      if (!interleave_bare) {
-        NotifyRound round(setup.writer_dsn, setup.robot_dsn(robot + 1), robot + 1, *setup.signer);
-        for (int i = 0; i < count; ++i) {
-          bare_ms.push_back(round.measure_one());
-          std::this_thread::sleep_for(kAckLookPeriod);
-        }
-      }
-      ModeRun run{
-          "bare",  "bare libpq: COMMIT on one connection, NOTIFY wakes a second, which fetches",
-          bare_ms, {},
-          {},      {}};
-      for (std::size_t i = 0; i < run.latency_ms.size(); ++i) {
-        samples_csv << "bare," << i + 1 << ",,,,," << fixed(run.latency_ms[i], 3) << "\n";
-      }
-      run.stats = summarize(run.latency_ms);
-      spdlog::info("bare: {} rounds{}", run.latency_ms.size(),
-                   interleave_bare ? ", interleaved with the notify commands" : "");
-      runs.push_back(std::move(run));
-    } else {
-      runs.push_back(run_robot_mode(setup, m == "notify", count, robot, work, samples_csv,
-                                    m == "notify" && interleave_bare ? &bare_ms : nullptr));
-    }
+  const std::vector<ModeRun> runs =
+      run_modes(setup, modes, interleave_bare, count, robot, work, samples_csv);
+  std::vector<ModeRun> lab_runs;
+  if (lab) {
+    lab_runs = in_network_namespace(lab->host_ns, [&] {
+      return run_modes(lab_setup, modes, interleave_bare, count, robot, work, samples_csv);
+    });
   }
+
   std::vector<std::string> header = {"mode", "to", "n", "p50_ms", "p90_ms", "p99_ms", "max_ms"};
-  std::vector<std::vector<std::string>> table;
-  auto add_row = [&table](const std::string& mode, const std::string& to, const SummaryStats& st) {
-    table.push_back({mode, to, std::to_string(st.count), fixed(st.median, 3), fixed(st.p90, 3),
-                     fixed(st.p99, 3), fixed(st.max, 3)});
-  };
-  for (const ModeRun& r : runs) {
-    if (r.mode == "bare") {
-      add_row(r.mode, "row fetched", r.stats);
-    } else {
-      add_row(r.mode, "frame sent", r.sent_stats);
-      add_row(r.mode, "frame at adapter", r.stats);
-    }
+  if (lab) {
+    header.insert(header.begin(), "network");
+    header.push_back("p50_vs_unix");
   }
+  std::vector<std::vector<std::string>> table;
+  auto add_rows = [&table, &lab](const std::string& network, const std::vector<Figure>& fs,
+                                 const std::vector<Figure>* unix_fs) {
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      const SummaryStats& st = *fs[i].stats;
+      std::vector<std::string> row = {
+          fs[i].mode,       fs[i].to,         std::to_string(st.count), fixed(st.median, 3),
+          fixed(st.p90, 3), fixed(st.p99, 3), fixed(st.max, 3)};
+      if (lab) {
+        row.insert(row.begin(), network);
+        row.push_back(unix_fs == nullptr ? "1.00"
+                                         : fixed(st.median / (*unix_fs)[i].stats->median, 2));
+      }
+      table.push_back(std::move(row));
+    }
+  };
+  const std::vector<Figure> unix_figures = figures(runs);
+  add_rows("unix", unix_figures, nullptr);
+  if (lab) add_rows("tls-lab", figures(lab_runs), &unix_figures);
   std::cout << "commit-to-CAN latency, from the writer's COMMIT returning: to relay-lower having "
                "written the frame with the new wheel target (sent), and to that frame arriving "
                "at the USB-CAN adapter; bare: to the listener holding the row\n";
   for (const ModeRun& r : runs) std::cout << "  " << r.mode << ": " << r.description << "\n";
+  if (lab) {
+    std::cout << "  unix: on --db (the embedded cluster's Unix socket by default); tls-lab: "
+                 "across the lab, TCP and TLS with verify-full between three namespaces\n";
+  }
   print_rows(std::cout, header, table, OutputFormat::kTable);
   {
     std::ofstream summary(out_dir / "summary.csv");
     print_rows(summary, header, table, OutputFormat::kCsv);
   }
-  const ModeRun* notify = nullptr;
-  const ModeRun* bare = nullptr;
-  for (const ModeRun& r : runs) {
-    if (r.mode == "notify") notify = &r;
-    if (r.mode == "bare") bare = &r;
-  }
-  if (notify != nullptr) {
-    const SummaryStats& st = notify->sent_stats;
-    std::cout << "notify, frame leaving relay-lower: p50 " << fixed(st.median, 3)
-              << " ms (target <= 1 ms: " << (st.median <= 1.0 ? "met" : "missed") << "), p99 "
-              << fixed(st.p99, 3) << " ms (target <= 5 ms: " << (st.p99 <= 5.0 ? "met" : "missed")
-              << ")";
-    if (bare != nullptr) {
-      const double ratio = st.median / bare->stats.median;
-      std::cout << ", " << fixed(ratio, 2) << "x the bare round's p50 of "
-                << fixed(bare->stats.median, 3)
-                << " ms (target <= 1.5x: " << (ratio <= 1.5 ? "met" : "missed") << ")";
-      if (interleave_bare && bare->latency_ms.size() >= 2) {
-        // The rounds took turns: even ones on the listener connected before relay-lower.
-        std::vector<double> before, after;
-        for (std::size_t i = 0; i < bare->latency_ms.size(); ++i) {
-          (i % 2 == 0 ? before : after).push_back(bare->latency_ms[i]);
-        }
-        std::cout << " [bare p50 " << fixed(summarize(before).median, 3)
-                  << " ms on the listener connected before relay-lower, "
-                  << fixed(summarize(after).median, 3) << " ms on the one after]";
-      }
-    }
-    std::cout << "; at the adapter p50 " << fixed(notify->stats.median, 3) << " ms, p99 "
-              << fixed(notify->stats.p99, 3) << " ms; the paper's robot waited up to 100 ms\n";
+  print_notify_line(runs, interleave_bare, lab ? "unix: " : "");
+  if (lab) {
+    print_notify_line(lab_runs, interleave_bare, "tls-lab: ");
+    std::cout << "tls-lab robot session: "
+              << (robot_tls.empty() ? "not seen (no robot mode ran)" : robot_tls)
+              << " (pg_stat_ssl of relay-lower's backends)\n";
+    print_lab_comparison(runs, lab_runs);
   }
 
   std::vector<report::Bar> bars;
-  for (const ModeRun& r : runs) {
-    report::write_histogram(out_dir / ("latency-" + r.mode + ".png"), r.latency_ms,
-                            {"Commit-to-adapter latency, " + r.description +
-                                 " (n=" + std::to_string(r.stats.count) + ")",
-                             "milliseconds", 50, 1000, 500});
-    if (r.mode != "bare") {
-      bars.push_back({r.mode + " sent p50", r.sent_stats.median, 0.0});
-      bars.push_back({r.mode + " sent p99", r.sent_stats.p99, 0.0});
+  auto draw = [&bars, &lab, &out_dir](const std::vector<ModeRun>& rs, const std::string& network) {
+    const bool over_lab = network == "tls-lab";
+    const std::string suffix = over_lab ? "-tls-lab" : "";
+    // With --lab the network goes first: long titles are cut at the right edge.
+    const std::string where = !lab ? "" : over_lab ? "TLS lab: " : "Unix socket: ";
+    const std::string prefix = lab ? network + " " : "";
+    for (const ModeRun& r : rs) {
+      report::write_histogram(out_dir / ("latency-" + r.mode + suffix + ".png"), r.latency_ms,
+                              {where + (lab ? "commit" : "Commit") + "-to-adapter latency, " +
+                                   r.description + " (n=" + std::to_string(r.stats.count) + ")",
+                               "milliseconds", 50, 1000, 500});
+      if (r.mode != "bare") {
+        bars.push_back({prefix + r.mode + " sent p50", r.sent_stats.median, 0.0});
+        bars.push_back({prefix + r.mode + " sent p99", r.sent_stats.p99, 0.0});
+      }
+      const std::string at = r.mode == "bare" ? " fetched" : " at adapter";
+      bars.push_back({prefix + r.mode + at + " p50", r.stats.median, 0.0});
+      bars.push_back({prefix + r.mode + at + " p99", r.stats.p99, 0.0});
     }
-    const std::string at = r.mode == "bare" ? " fetched" : " at adapter";
-    bars.push_back({r.mode + at + " p50", r.stats.median, 0.0});
-    bars.push_back({r.mode + at + " p99", r.stats.p99, 0.0});
-  }
+  };
+  draw(runs, "unix");
+  if (lab) draw(lab_runs, "tls-lab");
   report::write_bar_chart(out_dir / "latency.png", bars,
-                          {"Commit-to-CAN latency, median and 99th percentile of " +
-                               std::to_string(count) + " commands",
+                          {lab ? "Commit-to-CAN latency, p50/p99 of " + std::to_string(count) +
+                                     " commands, Unix socket vs TLS lab"
+                               : "Commit-to-CAN latency, median and 99th percentile of " +
+                                     std::to_string(count) + " commands",
                            "milliseconds", true});
   std::cout << "wrote " << (out_dir / "summary.csv").string() << ", "
             << (out_dir / "samples.csv").string() << ", latency-*.png and latency.png in "

@@ -1,5 +1,12 @@
 #include "relay/dbcli/latency_probe.hpp"
 
+#include <fcntl.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "relay/db/transaction.hpp"
@@ -17,6 +24,22 @@ std::int64_t wall_clock_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
+}
+
+void enter_network_namespace(const std::string& name) {
+  const std::string path = "/run/netns/" + name;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    throw std::runtime_error("network namespace " + name + ": cannot open " + path + ": " +
+                             std::strerror(errno));
+  }
+  const int rc = ::setns(fd, CLONE_NEWNET);
+  const int error = errno;
+  ::close(fd);
+  if (rc != 0) {
+    throw std::runtime_error("network namespace " + name + ": setns: " + std::strerror(error) +
+                             (error == EPERM ? " (needs root)" : ""));
+  }
 }
 
 std::int64_t last_stored_seq(db::Connection& conn, std::int32_t robot_id) {

@@ -10,8 +10,9 @@ namespace relay::dbcli {
 
 NotifyRound::NotifyRound(const std::string& writer_dsn, const std::string& listener_dsn,
                          std::int32_t robot_id, const signing::CommandSigner& signer,
-                         std::chrono::milliseconds ttl)
+                         std::chrono::milliseconds ttl, const std::string& listener_netns)
     : listener_dsn_(listener_dsn),
+      listener_netns_(listener_netns),
       robot_id_(robot_id),
       signer_(signer),
       ttl_(ttl),
@@ -34,6 +35,7 @@ NotifyRound::~NotifyRound() {
 
 void NotifyRound::listen(std::int64_t after_seq) {
   try {
+    if (!listener_netns_.empty()) enter_network_namespace(listener_netns_);
     db::Connection conn(listener_dsn_);
     conn.prepare("bare_fetch", kLowerFetchSql);
     conn.listen(kCommandsChannel);

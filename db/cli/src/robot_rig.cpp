@@ -21,8 +21,12 @@ RobotRig::RobotRig(const RobotRigOptions& o) {
   frame_log_ = o.work / ("frames-" + o.name + ".csv");
   std::error_code ignored;
   fs::remove(pty, ignored);
-  sim_.emplace(std::vector<std::string>{o.sim_bin.string(), "--pty", pty.string(), "--frame-log",
-                                        frame_log_.string(), "--log-level", "warn"},
+  auto wrapped = [&o](std::vector<std::string> argv) {
+    argv.insert(argv.begin(), o.wrapper.begin(), o.wrapper.end());
+    return argv;
+  };
+  sim_.emplace(wrapped({o.sim_bin.string(), "--pty", pty.string(), "--frame-log",
+                        frame_log_.string(), "--log-level", "warn"}),
                o.work / ("relay-sim-drive-" + o.name + ".log"));
   if (!sim_->wait_for_output("SLCAN adapter on", kStartLimit)) {
     throw std::runtime_error("relay-sim-drive did not start: " + db::one_line(sim_->output()));
@@ -43,7 +47,7 @@ RobotRig::RobotRig(const RobotRigOptions& o) {
   std::vector<std::string> argv{o.lower_bin.string(), "--config", config.string(), "--can",
                                 "slcan:" + pty.string()};
   if (!o.notify) argv.push_back("--no-notify");
-  lower_.emplace(argv, o.work / ("relay-lower-" + o.name + ".log"));
+  lower_.emplace(wrapped(std::move(argv)), o.work / ("relay-lower-" + o.name + ".log"));
   if (!lower_->wait_for_output("drives enabled", kStartLimit) ||
       !lower_->wait_for_output("last handled seq", kStartLimit)) {
     throw std::runtime_error("relay-lower did not come up (see " + lower_->log_file().string() +

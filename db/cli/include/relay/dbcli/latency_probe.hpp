@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
 
 #include "relay/db/command_sql.hpp"
 #include "relay/db/connection.hpp"
@@ -18,6 +19,12 @@ inline constexpr const char* kProbeRule = "latency probe";
 // Microseconds since the epoch on the host's wall clock: the one clock the benchmark, the
 // simulated drives' frame log and the database share on one host.
 std::int64_t wall_clock_us();
+
+// Moves the calling thread (only it) into the network namespace `name` (/run/netns/NAME, as
+// `ip netns add` makes it): sockets it opens from then on, and threads and processes it starts,
+// are in that namespace; sockets opened before keep theirs. Needs CAP_SYS_ADMIN; throws
+// std::runtime_error naming the namespace otherwise.
+void enter_network_namespace(const std::string& name);
 
 // The highest seq the robot has in the commands table (0 for a new robot).
 std::int64_t last_stored_seq(db::Connection& conn, std::int32_t robot_id);

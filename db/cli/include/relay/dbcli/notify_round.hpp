@@ -19,13 +19,15 @@ namespace relay::dbcli {
 // connection (a host login) issues a signed command and commits; a second connection (the robot
 // login of `robot_id`), LISTENing on the channel the commands trigger NOTIFYs, wakes on the
 // notification and fetches the row with the same query relay-lower runs. The rows go to
-// `robot_id`, which no robot should serve.
+// `robot_id`, which no robot should serve. With `listener_netns`, the listener connects from
+// that network namespace (the robot's machine of a lab) and the writer from the caller's.
 class NotifyRound {
  public:
   // Connects both ends and starts the listener thread; throws db::DbError on failure.
   NotifyRound(const std::string& writer_dsn, const std::string& listener_dsn, std::int32_t robot_id,
               const signing::CommandSigner& signer,
-              std::chrono::milliseconds ttl = std::chrono::milliseconds(2000));
+              std::chrono::milliseconds ttl = std::chrono::milliseconds(2000),
+              const std::string& listener_netns = "");
   ~NotifyRound();
   NotifyRound(const NotifyRound&) = delete;
   NotifyRound& operator=(const NotifyRound&) = delete;
@@ -38,6 +40,7 @@ class NotifyRound {
   void listen(std::int64_t after_seq);
 
   std::string listener_dsn_;
+  std::string listener_netns_;
   std::int32_t robot_id_;
   signing::CommandSigner signer_;
   std::chrono::milliseconds ttl_;

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "relay/cli/child_process.hpp"
 
@@ -21,6 +22,10 @@ struct RobotRigOptions {
   std::string robot_dsn;              // the robot's own login
   std::filesystem::path trusted_key;  // KEY_ID.pub
   bool notify = true;
+  // A command both programs run under, their arguments after it: e.g. {"/usr/sbin/ip", "netns",
+  // "exec", "NS"} places them in network namespace NS (ip execs the program in place, so the
+  // pid stays the program's). Empty: run them directly.
+  std::vector<std::string> wrapper = {};
 };
 
 class RobotRig {
