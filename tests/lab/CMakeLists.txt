@@ -27,3 +27,9 @@ add_test(NAME lab_bench_latency
           $<TARGET_FILE:relay-db> $<TARGET_FILE:relay-lower> $<TARGET_FILE:relay-sim-drive>)
 set_tests_properties(lab_bench_latency PROPERTIES SKIP_RETURN_CODE 77 LABELS lab TIMEOUT 300
   RESOURCE_LOCK lab_relay)
+
+# Bad TLS configurations of relay-lower and relay-host across a lab: one line, exit 2 or 1.
+add_test(NAME lab_bad_config
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_config.sh ${PROJECT_SOURCE_DIR}/deploy
+          $<TARGET_FILE:relay-db>)
+set_tests_properties(lab_bad_config PROPERTIES SKIP_RETURN_CODE 77 LABELS lab TIMEOUT 300)
