@@ -50,6 +50,27 @@ std::string resolve_dsn(const std::optional<std::string>& from_flag, LoginKind k
       "deploy/pg-local start");
 }
 
+std::map<std::string, std::string> dsn_keywords(const std::string& dsn, bool with_environment) {
+  std::map<std::string, std::string> out;
+  char* error = nullptr;
+  PQconninfoOption* parsed = PQconninfoParse(dsn.c_str(), &error);
+  if (parsed == nullptr) {
+    if (error != nullptr) PQfreemem(error);
+    return out;
+  }
+  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
+    if (o->val != nullptr && *o->val != '\0') {
+      out[o->keyword] = o->val;
+    } else if (with_environment && o->envvar != nullptr) {
+      if (const char* env = std::getenv(o->envvar); env != nullptr && *env != '\0') {
+        out[o->keyword] = env;
+      }
+    }
+  }
+  PQconninfoFree(parsed);
+  return out;
+}
+
 std::string redact_dsn(const std::string& dsn) {
   char* error = nullptr;
   PQconninfoOption* options = PQconninfoParse(dsn.c_str(), &error);

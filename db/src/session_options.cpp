@@ -1,31 +1,11 @@
 #include "relay/db/session_options.hpp"
 
-#include <libpq-fe.h>
-
-#include <set>
+#include <map>
 #include <stdexcept>
 
+#include "relay/db/dsn.hpp"
+
 namespace relay::db {
-
-namespace {
-
-// The keywords `dsn` gives a value; an unparseable DSN gives none (the connect reports it).
-std::set<std::string> keywords_set_by(const std::string& dsn) {
-  std::set<std::string> out;
-  char* error = nullptr;
-  PQconninfoOption* parsed = PQconninfoParse(dsn.c_str(), &error);
-  if (parsed == nullptr) {
-    if (error != nullptr) PQfreemem(error);
-    return out;
-  }
-  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
-    if (o->val != nullptr && *o->val != '\0') out.insert(o->keyword);
-  }
-  PQconninfoFree(parsed);
-  return out;
-}
-
-}  // namespace
 
 std::vector<std::pair<std::string, std::string>> session_keywords(const SessionOptions& options,
                                                                   const std::string& dsn) {
@@ -53,7 +33,7 @@ std::vector<std::pair<std::string, std::string>> session_keywords(const SessionO
   if (!options.application_name.empty()) {
     wanted.emplace_back("application_name", options.application_name);
   }
-  const std::set<std::string> given = keywords_set_by(dsn);
+  const std::map<std::string, std::string> given = dsn_keywords(dsn);
   std::vector<std::pair<std::string, std::string>> out;
   for (auto& kv : wanted) {
     if (given.count(kv.first) == 0) out.push_back(std::move(kv));

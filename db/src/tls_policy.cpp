@@ -1,6 +1,5 @@
 #include "relay/db/tls_policy.hpp"
 
-#include <libpq-fe.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -13,30 +12,11 @@
 #include <string_view>
 #include <vector>
 
+#include "relay/db/dsn.hpp"
+
 namespace relay::db {
 
 namespace {
-
-std::map<std::string, std::string> parse(const std::string& dsn) {
-  std::map<std::string, std::string> out;
-  char* error = nullptr;
-  PQconninfoOption* parsed = PQconninfoParse(dsn.c_str(), &error);
-  if (parsed == nullptr) {
-    if (error != nullptr) PQfreemem(error);
-    return out;
-  }
-  for (PQconninfoOption* o = parsed; o->keyword != nullptr; ++o) {
-    if (o->val != nullptr && *o->val != '\0') {
-      out[o->keyword] = o->val;
-    } else if (o->envvar != nullptr) {
-      if (const char* env = std::getenv(o->envvar); env != nullptr && *env != '\0') {
-        out[o->keyword] = env;
-      }
-    }
-  }
-  PQconninfoFree(parsed);
-  return out;
-}
 
 std::vector<std::string> split(const std::string& list) {
   std::vector<std::string> out;
@@ -84,7 +64,7 @@ bool contains(const std::string& text, std::string_view needle) {
 }  // namespace
 
 std::optional<std::string> tls_configuration_problem(const std::string& dsn) {
-  const std::map<std::string, std::string> kv = parse(dsn);
+  const std::map<std::string, std::string> kv = dsn_keywords(dsn, true);
   auto get = [&kv](const char* key) {
     const auto it = kv.find(key);
     return it == kv.end() ? std::string() : it->second;

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -21,5 +22,11 @@ std::string resolve_dsn(const std::optional<std::string>& from_flag,
 // The DSN with any password removed, safe for logs and error messages. A DSN libpq cannot
 // parse is shown as "<unparseable DSN>" rather than echoed, since it may hold a password.
 std::string redact_dsn(const std::string& dsn);
+
+// The keywords a DSN gives a value (key=value or URI form); with `with_environment`, also those
+// libpq would take from its environment (PGHOST, PGSSLMODE, ...) where the DSN is silent. An
+// unparseable DSN gives none: connecting reports what is wrong with it.
+std::map<std::string, std::string> dsn_keywords(const std::string& dsn,
+                                                bool with_environment = false);
 
 }  // namespace relay::db
