@@ -48,9 +48,11 @@ std::shared_ptr<const signing::CommandSigner> load_command_signer(
 }
 
 // The first session, before anything is read from the laser: an unreachable database is waited
-// for (a host may boot before it), but a setup that cannot work is not retried forever: a TLS
-// or DSN mistake is exit 2, a server that refuses this login exit 1.
-db::Connection connect_at_start(const std::string& dsn, const db::SessionOptions& session) {
+// for (a host may boot before it), for as long as it takes or, in a run of --duration-s, for that
+// long (then exit 1); a setup that cannot work is not retried: a TLS or DSN mistake is exit 2,
+// a server that refuses this login exit 1.
+db::Connection connect_at_start(const std::string& dsn, const db::SessionOptions& session,
+                                std::optional<std::chrono::steady_clock::time_point> give_up_at) {
   auto delay = std::chrono::milliseconds(200);
   for (int attempt = 1;; ++attempt) {
     try {
@@ -62,6 +64,10 @@ db::Connection connect_at_start(const std::string& dsn, const db::SessionOptions
         case db::ConnectFailure::kRefused:
           throw std::runtime_error(db::one_line(e.what()));
         case db::ConnectFailure::kTransient:
+          if (give_up_at && std::chrono::steady_clock::now() + delay >= *give_up_at) {
+            throw std::runtime_error("no database within the run's --duration-s: " +
+                                     db::one_line(e.what()));
+          }
           spdlog::warn("database not reachable yet (attempt {}): {}", attempt, e.what());
           break;
       }
@@ -131,7 +137,13 @@ int run_daemon(const std::vector<std::string>& args) {
   {
     // A relay_writer login is enough for everything here. The run's scan seqs start after every
     // one an earlier run stored or assigned; command seqs are the database's to assign.
-    db::Connection conn = connect_at_start(config.outbox.dsn, config.session);
+    std::optional<std::chrono::steady_clock::time_point> give_up_at;
+    if (vm.count("duration-s")) {
+      give_up_at = std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(vm["duration-s"].as<double>()));
+    }
+    db::Connection conn = connect_at_start(config.outbox.dsn, config.session, give_up_at);
     config.outbox.run = outbox::start_host_run(conn, config.daemon.robot_id);
     config.daemon.first_scan_seq = config.outbox.run->first_scan_seq;
     last_frame_seq = conn.exec(

@@ -65,12 +65,23 @@ TEST(RelayHostCli, ConfigChecksAndAnUnusableKeyFileAreExit2WithOneLineNamingTheK
   std::filesystem::remove_all(dir);
 }
 
-TEST(RelayHostCli, UnreachableDatabaseIsExit1) {
+// A host may boot before its database: it waits for it, for as long as a bounded run lasts.
+TEST(RelayHostCli, AnUnreachableDatabaseIsWaitedForUntilTheRunsDurationThenExit1) {
   const auto r = testing::run_process(std::string(RELAY_HOST_BINARY) +
-                                      " run --db 'host=127.0.0.1 port=1 connect_timeout=1' "
+                                      " run --db 'host=127.0.0.1 port=1 connect_timeout=2' "
                                       "--duration-s 1 --log-level off");
   EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no database within the run's --duration-s"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("cannot connect"), std::string::npos) << r.output;
+}
+
+TEST(RelayHostCli, WithoutADurationAnUnreachableDatabaseIsWaitedFor) {
+  // Still waiting when timeout(1) ends it: exit 124.
+  const auto r = testing::run_process("timeout -s TERM 3 " + std::string(RELAY_HOST_BINARY) +
+                                      " run --db 'host=127.0.0.1 port=1 connect_timeout=2'");
+  EXPECT_EQ(r.exit_code, 124) << r.output;
+  EXPECT_NE(r.output.find("database not reachable yet (attempt 2)"), std::string::npos) << r.output;
 }
 
 }  // namespace
