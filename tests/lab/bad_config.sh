@@ -23,7 +23,7 @@ echo '{"robot_id": 1, "signing": {"key_file": "keys/lab-host.secret"}}' >"$work/
 # The drives, so that relay-lower gets as far as its database.
 "$build/sim/drive/relay-sim-drive" --pty "$work/slcan" >"$work/sim.log" 2>&1 &
 sim_pid=$!
-trap 'rc=$?; kill "$sim_pid" 2>/dev/null || true; (exit $rc); finish' EXIT
+trap 'rc=$?; set +e; kill "$sim_pid" 2>/dev/null; (exit $rc); finish' EXIT
 for _ in $(seq 100); do [ -e "$work/slcan" ] && break; sleep 0.1; done
 [ -e "$work/slcan" ] || fail "relay-sim-drive made no adapter"
 

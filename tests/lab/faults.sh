@@ -31,7 +31,7 @@ RELAY_BUILD=$(cd "$(dirname "$relay_db")/../.." && pwd)
 RELAY_OUT="$scratch/relay"
 . "$deploy/lab-relay.sh"
 # The lab's teardown also runs if the relay's processes are still up.
-trap 'rc=$?; relay_stop_all; (exit $rc); finish' EXIT
+trap 'rc=$?; set +e; relay_stop_all; (exit $rc); finish' EXIT
 relay_setup
 
 settle() { sleep "$1"; }
