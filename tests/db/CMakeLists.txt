@@ -18,6 +18,7 @@ add_executable(db_tests
   operator_command_test.cpp
   session_test.cpp
   tls_policy_test.cpp
+  scan_summaries_test.cpp
 )
 target_link_libraries(db_tests PRIVATE relay_test_database relay::db relay::signing
   GTest::gtest_main)

@@ -1,0 +1,84 @@
+-- One small row per laser scan, computed when the scan is stored: the nearest valid return
+-- (>= 20 mm; below are the sensor's error codes) with its step and angle, and how many of its
+-- ranges are valid. Per-second and per-minute history questions read these instead of
+-- unnesting 1081 ranges of every scan (nearest_obstacle_per_second over an hour went from
+-- minutes to milliseconds).
+CREATE TABLE laser_scan_summaries (
+    robot_id          integer     NOT NULL,
+    scan_seq          bigint      NOT NULL,
+    host_time         timestamptz NOT NULL,
+    points            integer     NOT NULL,
+    valid_points      integer     NOT NULL,
+    nearest_mm        integer,               -- NULL: no valid return in the scan
+    nearest_step      integer,               -- the lowest step at that range
+    nearest_angle_rad double precision,
+    PRIMARY KEY (robot_id, scan_seq)
+);
+-- Time-range reads answered from the index alone.
+CREATE INDEX laser_scan_summaries_time ON laser_scan_summaries (robot_id, host_time)
+    INCLUDE (nearest_mm, nearest_step, nearest_angle_rad, points, valid_points);
+
+-- The summary of each scan in a set, by the same rule the full unnest applies: the smallest
+-- valid range, and among equal ranges the lowest step.
+CREATE FUNCTION laser_scan_summarize() RETURNS trigger
+LANGUAGE plpgsql SECURITY DEFINER SET search_path = public, pg_temp AS $$
+BEGIN
+    INSERT INTO laser_scan_summaries (robot_id, scan_seq, host_time, points, valid_points,
+                                      nearest_mm, nearest_step, nearest_angle_rad)
+    SELECT s.robot_id, s.scan_seq, s.host_time, cardinality(s.ranges_mm),
+           (SELECT count(*) FROM unnest(s.ranges_mm) r WHERE r >= 20),
+           n.range_mm, s.start_step + n.i::integer - 1,
+           s.angle_min_rad + (n.i - 1) * s.angle_step_rad
+    FROM new_scans s
+    LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(s.ranges_mm) WITH ORDINALITY AS u(r, i)
+                       WHERE r >= 20 ORDER BY r, i LIMIT 1) n ON true
+    ON CONFLICT DO NOTHING;
+    RETURN NULL;
+END
+$$;
+REVOKE ALL ON FUNCTION laser_scan_summarize() FROM PUBLIC;
+
+-- Once per statement with every row it inserted: a COPY batch moved from staging is one
+-- set-based pass, and rows ON CONFLICT DO NOTHING skipped are not in the transition table.
+CREATE TRIGGER laser_scans_summarize AFTER INSERT ON laser_scans
+    REFERENCING NEW TABLE AS new_scans FOR EACH STATEMENT EXECUTE FUNCTION laser_scan_summarize();
+
+-- The scans already stored.
+INSERT INTO laser_scan_summaries (robot_id, scan_seq, host_time, points, valid_points,
+                                  nearest_mm, nearest_step, nearest_angle_rad)
+SELECT s.robot_id, s.scan_seq, s.host_time, cardinality(s.ranges_mm),
+       (SELECT count(*) FROM unnest(s.ranges_mm) r WHERE r >= 20),
+       n.range_mm, s.start_step + n.i::integer - 1,
+       s.angle_min_rad + (n.i - 1) * s.angle_step_rad
+FROM laser_scans s
+LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(s.ranges_mm) WITH ORDINALITY AS u(r, i)
+                   WHERE r >= 20 ORDER BY r, i LIMIT 1) n ON true;
+
+GRANT SELECT ON laser_scan_summaries TO relay_writer, relay_analyst;
+
+-- The same answers as before (003), from the summaries: per second the smallest range, and
+-- among equal ranges the lowest step; seconds whose scans hold no valid return are left out.
+CREATE OR REPLACE FUNCTION nearest_obstacle_per_second(p_robot_id integer, p_from timestamptz,
+                                                       p_to timestamptz)
+RETURNS TABLE (second timestamptz, nearest_mm integer, step integer, angle_deg double precision,
+               scans bigint)
+LANGUAGE sql STABLE AS $$
+    WITH per_second AS (
+        SELECT date_trunc('second', s.host_time) AS second, s.nearest_mm, s.nearest_step,
+               s.nearest_angle_rad,
+               count(*) OVER (PARTITION BY date_trunc('second', s.host_time)) AS scans
+        FROM laser_scan_summaries s
+        WHERE s.robot_id = p_robot_id AND s.host_time >= p_from AND s.host_time < p_to
+    )
+    SELECT DISTINCT ON (second) second, nearest_mm, nearest_step, degrees(nearest_angle_rad),
+           scans
+    FROM per_second
+    WHERE nearest_mm IS NOT NULL
+    ORDER BY second, nearest_mm, nearest_step
+$$;
+
+CREATE OR REPLACE VIEW scans_per_minute WITH (security_invoker = true) AS
+    SELECT robot_id, date_trunc('minute', host_time) AS minute, count(*) AS scans,
+           sum(points) AS points, min(host_time) AS first_scan, max(host_time) AS last_scan
+    FROM laser_scan_summaries
+    GROUP BY robot_id, date_trunc('minute', host_time);
