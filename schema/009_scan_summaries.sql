@@ -56,25 +56,25 @@ LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(s.ranges_mm) WITH ORDINAL
 
 GRANT SELECT ON laser_scan_summaries TO relay_writer, relay_analyst;
 
--- The same answers as before (003), from the summaries: per second the smallest range, and
--- among equal ranges the lowest step; seconds whose scans hold no valid return are left out.
+-- The same answers as before (003), from the summaries: per second the smallest range, among
+-- equal ranges the lowest step (and among scans with both equal, the lowest angle); seconds whose
+-- scans hold no valid return are left out. One aggregate pass: arrays compare element by
+-- element, and ranges and steps are exact in float8.
 CREATE OR REPLACE FUNCTION nearest_obstacle_per_second(p_robot_id integer, p_from timestamptz,
                                                        p_to timestamptz)
 RETURNS TABLE (second timestamptz, nearest_mm integer, step integer, angle_deg double precision,
                scans bigint)
 LANGUAGE sql STABLE AS $$
-    WITH per_second AS (
-        SELECT date_trunc('second', s.host_time) AS second, s.nearest_mm, s.nearest_step,
-               s.nearest_angle_rad,
-               count(*) OVER (PARTITION BY date_trunc('second', s.host_time)) AS scans
-        FROM laser_scan_summaries s
-        WHERE s.robot_id = p_robot_id AND s.host_time >= p_from AND s.host_time < p_to
-    )
-    SELECT DISTINCT ON (second) second, nearest_mm, nearest_step, degrees(nearest_angle_rad),
-           scans
-    FROM per_second
-    WHERE nearest_mm IS NOT NULL
-    ORDER BY second, nearest_mm, nearest_step
+    SELECT g.second, g.m[1]::integer, g.m[2]::integer, degrees(g.m[3]), g.scans
+    FROM (SELECT date_trunc('second', s.host_time) AS second,
+                 min(ARRAY[s.nearest_mm, s.nearest_step, s.nearest_angle_rad])
+                     FILTER (WHERE s.nearest_mm IS NOT NULL) AS m,
+                 count(*) AS scans
+          FROM laser_scan_summaries s
+          WHERE s.robot_id = p_robot_id AND s.host_time >= p_from AND s.host_time < p_to
+          GROUP BY 1) g
+    WHERE g.m IS NOT NULL
+    ORDER BY g.second
 $$;
 
 CREATE OR REPLACE VIEW scans_per_minute WITH (security_invoker = true) AS

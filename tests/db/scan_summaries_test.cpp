@@ -35,7 +35,8 @@ constexpr const char* kMismatchesSql = R"(
                 nearest_angle_rad FROM laser_scan_summaries EXCEPT ALL
          SELECT * FROM full_unnest)) d)";
 
-// 003's nearest_obstacle_per_second, the full unnest, as a query: the reference answer.
+// 003's nearest_obstacle_per_second, the full unnest, as a query: the reference answer (with
+// the lowest angle breaking a tie between scans, which 003 left to the plan).
 constexpr const char* kNearestPerSecondBeforeSql = R"(
     WITH points AS (
         SELECT date_trunc('second', s.host_time) AS second, r.range_mm,
@@ -46,7 +47,7 @@ constexpr const char* kNearestPerSecondBeforeSql = R"(
           AND r.range_mm >= 20
     ), nearest AS (
         SELECT DISTINCT ON (second) second, range_mm, step, angle_deg
-        FROM points ORDER BY second, range_mm, step
+        FROM points ORDER BY second, range_mm, step, angle_deg
     ), counts AS (
         SELECT date_trunc('second', host_time) AS second, count(*) AS scans
         FROM laser_scans
