@@ -18,20 +18,33 @@ CREATE TABLE laser_scan_summaries (
 CREATE INDEX laser_scan_summaries_time ON laser_scan_summaries (robot_id, host_time)
     INCLUDE (nearest_mm, nearest_step, nearest_angle_rad, points, valid_points);
 
--- The summary of each scan in a set, by the same rule the full unnest applies: the smallest
--- valid range, and among equal ranges the lowest step.
+-- The summary of one scan, by the rule the full unnest applies: the smallest valid range, and
+-- among equal ranges the lowest step.
+CREATE FUNCTION laser_scan_summary(p_ranges_mm integer[], p_start_step integer,
+                                   p_angle_min_rad double precision,
+                                   p_angle_step_rad double precision,
+                                   OUT points integer, OUT valid_points integer,
+                                   OUT nearest_mm integer, OUT nearest_step integer,
+                                   OUT nearest_angle_rad double precision)
+LANGUAGE sql IMMUTABLE PARALLEL SAFE AS $$
+    SELECT cardinality(p_ranges_mm),
+           (SELECT count(*) FROM unnest(p_ranges_mm) r WHERE r >= 20)::integer,
+           n.range_mm, p_start_step + n.i::integer - 1,
+           p_angle_min_rad + (n.i - 1) * p_angle_step_rad
+    FROM (SELECT 1) one
+    LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(p_ranges_mm) WITH ORDINALITY AS u(r, i)
+                       WHERE r >= 20 ORDER BY r, i LIMIT 1) n ON true
+$$;
+
 CREATE FUNCTION laser_scan_summarize() RETURNS trigger
 LANGUAGE plpgsql SECURITY DEFINER SET search_path = public, pg_temp AS $$
 BEGIN
-    INSERT INTO laser_scan_summaries (robot_id, scan_seq, host_time, points, valid_points,
-                                      nearest_mm, nearest_step, nearest_angle_rad)
-    SELECT s.robot_id, s.scan_seq, s.host_time, cardinality(s.ranges_mm),
-           (SELECT count(*) FROM unnest(s.ranges_mm) r WHERE r >= 20),
-           n.range_mm, s.start_step + n.i::integer - 1,
-           s.angle_min_rad + (n.i - 1) * s.angle_step_rad
+    -- LATERAL, not (f(...)).*, which would call the function once per column.
+    INSERT INTO laser_scan_summaries
+    SELECT s.robot_id, s.scan_seq, s.host_time, m.*
     FROM new_scans s
-    LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(s.ranges_mm) WITH ORDINALITY AS u(r, i)
-                       WHERE r >= 20 ORDER BY r, i LIMIT 1) n ON true
+    CROSS JOIN LATERAL laser_scan_summary(s.ranges_mm, s.start_step, s.angle_min_rad,
+                                          s.angle_step_rad) m
     ON CONFLICT DO NOTHING;
     RETURN NULL;
 END
@@ -44,15 +57,11 @@ CREATE TRIGGER laser_scans_summarize AFTER INSERT ON laser_scans
     REFERENCING NEW TABLE AS new_scans FOR EACH STATEMENT EXECUTE FUNCTION laser_scan_summarize();
 
 -- The scans already stored.
-INSERT INTO laser_scan_summaries (robot_id, scan_seq, host_time, points, valid_points,
-                                  nearest_mm, nearest_step, nearest_angle_rad)
-SELECT s.robot_id, s.scan_seq, s.host_time, cardinality(s.ranges_mm),
-       (SELECT count(*) FROM unnest(s.ranges_mm) r WHERE r >= 20),
-       n.range_mm, s.start_step + n.i::integer - 1,
-       s.angle_min_rad + (n.i - 1) * s.angle_step_rad
+INSERT INTO laser_scan_summaries
+SELECT s.robot_id, s.scan_seq, s.host_time, m.*
 FROM laser_scans s
-LEFT JOIN LATERAL (SELECT r AS range_mm, i FROM unnest(s.ranges_mm) WITH ORDINALITY AS u(r, i)
-                   WHERE r >= 20 ORDER BY r, i LIMIT 1) n ON true;
+CROSS JOIN LATERAL laser_scan_summary(s.ranges_mm, s.start_step, s.angle_min_rad,
+                                      s.angle_step_rad) m;
 
 GRANT SELECT ON laser_scan_summaries TO relay_writer, relay_analyst;
 
