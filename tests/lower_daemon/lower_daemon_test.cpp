@@ -459,7 +459,10 @@ TEST_F(LowerDaemonTest, ARowCommittedLateBelowTheHandledSeqsIsSweptAndAckedSuper
   daemon.start();
   insert_command(admin, 1, 1, "forward", 0.2);
   insert_command(admin, 1, 3, "left", 0.2);
-  ASSERT_TRUE(run_until(io_, [&] { return daemon.last_handled_seq() == 3; }));
+  // Both acks stored, not only decided: the record writer stores them on its own thread, and a
+  // range ack still to run would cover a row committed meanwhile ("superseded by seq 3").
+  ASSERT_TRUE(
+      run_until(io_, [&] { return daemon.last_handled_seq() == 3 && ack_count(admin, 1) == 2; }));
   // As the owner could, bypassing issue_command and its seq order.
   admin.exec("ALTER TABLE commands DISABLE TRIGGER commands_seq_increasing");
   insert_command(admin, 1, 2, "backward", 0.2);
