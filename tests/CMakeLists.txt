@@ -3,6 +3,7 @@ add_library(relay_test_loopback INTERFACE)
 target_include_directories(relay_test_loopback INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(relay_test_loopback INTERFACE relay::can Boost::headers)
 
+add_subdirectory(shared)
 add_subdirectory(db)
 add_subdirectory(signing)
 add_subdirectory(can)
