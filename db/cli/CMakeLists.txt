@@ -21,6 +21,7 @@ add_library(relay_db_cli
   src/bench_latency_command.cpp
   src/fault_figures.cpp
   src/fault_report_command.cpp
+  src/retention_command.cpp
 )
 add_library(relay::db_cli ALIAS relay_db_cli)
 target_include_directories(relay_db_cli PUBLIC

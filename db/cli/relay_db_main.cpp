@@ -14,9 +14,10 @@ constexpr const char* kUsage =
     "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
     "  bench latency     commit-to-CAN latency through relay-lower, NOTIFY vs polling\n"
     "  fault-report      figures of a fault injected into a running relay (the lab's tests)\n"
+    "  retention         create history partitions ahead, drop those past --keep-days\n"
     "every command takes --db DSN (else $RELAY_DB, else the embedded cluster's login for it: "
-    "owner for migrate and add-login, analyst for query, operator for command, host for the "
-    "benchmarks), --log-level, --help\n";
+    "owner for migrate, add-login and retention, analyst for query, operator for command, host "
+    "for the benchmarks), --log-level, --help\n";
 
 int dispatch(const std::vector<std::string>& args) {
   using namespace relay;
@@ -32,6 +33,7 @@ int dispatch(const std::vector<std::string>& args) {
   if (command == "command") return dbcli::operator_command(rest);
   if (command == "add-login") return dbcli::add_login_command(rest);
   if (command == "fault-report") return dbcli::fault_report_command(rest);
+  if (command == "retention") return dbcli::retention_command(rest);
   if (command == "bench") {
     const std::vector<std::string> flags =
         rest.empty() ? rest : std::vector<std::string>(rest.begin() + 1, rest.end());

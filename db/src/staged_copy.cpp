@@ -8,10 +8,11 @@ std::string StagedCopy::create_staging_sql(std::string_view table, std::string_v
 }
 
 StagedCopy::StagedCopy(Connection& conn, std::string_view table, std::string_view staging,
-                       std::string_view columns, int column_count)
+                       std::string_view columns, int column_count, std::string_view keep_where)
     : conn_(conn),
       merge_sql_("INSERT INTO " + std::string(table) + " (" + std::string(columns) + ") SELECT " +
-                 std::string(columns) + " FROM " + std::string(staging) +
+                 std::string(columns) + " FROM " + std::string(staging) + " AS staged" +
+                 (keep_where.empty() ? std::string() : " WHERE " + std::string(keep_where)) +
                  " ON CONFLICT DO NOTHING"),
       copy_(conn, "COPY " + std::string(staging) + " (" + std::string(columns) + ") FROM STDIN",
             column_count) {}

@@ -9,8 +9,15 @@
 namespace relay {
 namespace {
 
+// The db layer's tests write a plain table shaped like the paper's sensor data table, so that
+// they test COPY, pipelines and transactions, not the product's history storage (schema/010).
+constexpr const char* kCreatePoints =
+    "CREATE TABLE paper_points (robot_id integer NOT NULL, scan_seq bigint NOT NULL, "
+    "step integer NOT NULL, data integer NOT NULL, \"timestamp\" integer NOT NULL, "
+    "\"time\" varchar(50) NOT NULL, PRIMARY KEY (robot_id, scan_seq, step))";
+
 constexpr const char* kCopyPoints =
-    "COPY laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") FROM STDIN";
+    "COPY paper_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") FROM STDIN";
 
 std::int64_t count(db::Connection& conn, const std::string& table) {
   return conn.exec("SELECT count(*) FROM " + table).int64(0, 0);
@@ -21,11 +28,12 @@ std::int64_t count(db::Connection& conn, const std::string& table) {
 TEST(StagedCopy, ARepeatedBatchStoresOnlyItsNewRows) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
-  conn.exec(db::StagedCopy::create_staging_sql("laser_points", "staged_points"));
+  conn.exec(kCreatePoints);
+  conn.exec(db::StagedCopy::create_staging_sql("paper_points", "staged_points"));
   const char* columns = "robot_id, scan_seq, step, data, \"timestamp\", \"time\"";
   auto send = [&](std::initializer_list<int> steps) {
     db::Transaction tx(conn);
-    db::StagedCopy staged(conn, "laser_points", "staged_points", columns, 6);
+    db::StagedCopy staged(conn, "paper_points", "staged_points", columns, 6);
     for (int step : steps) {
       staged.rows().field(1).field(std::int64_t{5}).field(step).field(100 + step).field(0);
       staged.rows().field("t").end_row();
@@ -37,7 +45,7 @@ TEST(StagedCopy, ARepeatedBatchStoresOnlyItsNewRows) {
   EXPECT_EQ(send({0, 1, 2}), 3);
   EXPECT_EQ(send({1, 2, 3}), 1);
   EXPECT_EQ(
-      conn.exec("SELECT string_agg(data::text, ',' ORDER BY step) FROM laser_points").text(0, 0),
+      conn.exec("SELECT string_agg(data::text, ',' ORDER BY step) FROM paper_points").text(0, 0),
       "100,101,102,103");
   // The staging table emptied itself at each commit.
   EXPECT_EQ(count(conn, "staged_points"), 0);
@@ -46,6 +54,7 @@ TEST(StagedCopy, ARepeatedBatchStoresOnlyItsNewRows) {
 TEST(CopyWriter, RoundTripsValuesNullsAndAwkwardText) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   const std::string awkward = "tab\there\nnewline \\backslash \"quote\" é";
   {
     db::CopyWriter copy(conn,
@@ -84,12 +93,13 @@ TEST(CopyWriter, RoundTripsValuesNullsAndAwkwardText) {
     copy.end_row();
     copy.finish();
   }
-  EXPECT_EQ(conn.exec("SELECT \"time\" FROM laser_points WHERE scan_seq = 9").text(0, 0), awkward);
+  EXPECT_EQ(conn.exec("SELECT \"time\" FROM paper_points WHERE scan_seq = 9").text(0, 0), awkward);
 }
 
 TEST(CopyWriter, Varchar50BoundIsEnforcedAndTheWholeBatchIsRefused) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   {
     db::CopyWriter copy(conn, kCopyPoints, 6);
     copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field(std::string(50, 'x'));
@@ -108,13 +118,14 @@ TEST(CopyWriter, Varchar50BoundIsEnforcedAndTheWholeBatchIsRefused) {
   } catch (const db::DbError& e) {
     EXPECT_EQ(e.sqlstate(), "22001") << e.what();
   }
-  EXPECT_EQ(count(conn, "laser_points"), 1);
+  EXPECT_EQ(count(conn, "paper_points"), 1);
   EXPECT_EQ(conn.exec("SELECT 1").int64(0, 0), 1);  // the connection is still usable
 }
 
 TEST(CopyWriter, MalformedRowAbortsTheCopyAndStoresNothing) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   {
     db::CopyWriter copy(conn, kCopyPoints, 6);
     copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field("ok");
@@ -127,7 +138,7 @@ TEST(CopyWriter, MalformedRowAbortsTheCopyAndStoresNothing) {
       EXPECT_NE(std::string(e.what()).find("4 fields, expected 6"), std::string::npos) << e.what();
     }
   }
-  EXPECT_EQ(count(conn, "laser_points"), 0);
+  EXPECT_EQ(count(conn, "paper_points"), 0);
 
   {
     db::CopyWriter copy(conn, kCopyPoints, 6);
@@ -140,25 +151,27 @@ TEST(CopyWriter, MalformedRowAbortsTheCopyAndStoresNothing) {
       EXPECT_EQ(e.sqlstate(), "22P02") << e.what();
     }
   }
-  EXPECT_EQ(count(conn, "laser_points"), 0);
+  EXPECT_EQ(count(conn, "paper_points"), 0);
 }
 
 TEST(CopyWriter, DestroyedWithoutFinishStoresNothing) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   {
     db::CopyWriter copy(conn, kCopyPoints, 6);
     copy.field(1).field(std::int64_t{1}).field(0).field(1).field(1).field("t");
     copy.end_row();
   }
-  EXPECT_EQ(count(conn, "laser_points"), 0);
+  EXPECT_EQ(count(conn, "paper_points"), 0);
 }
 
 TEST(Pipeline, RoundTripsInOneTransaction) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   conn.prepare("insert_point",
-               "INSERT INTO laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
+               "INSERT INTO paper_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
                "VALUES ($1, $2, $3, $4, $5, $6)");
   {
     db::Pipeline pipeline(conn);
@@ -171,15 +184,16 @@ TEST(Pipeline, RoundTripsInOneTransaction) {
     pipeline.send("COMMIT");
     EXPECT_EQ(pipeline.sync(), 1081);
   }
-  EXPECT_EQ(conn.exec("SELECT sum(data) FROM laser_points").int64(0, 0),
+  EXPECT_EQ(conn.exec("SELECT sum(data) FROM paper_points").int64(0, 0),
             1081 * 1000 + 1080 * 1081 / 2);
 }
 
 TEST(Pipeline, ErrorMidwayRollsBackAndIsReportedWithSqlstate) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   conn.prepare("insert_point",
-               "INSERT INTO laser_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
+               "INSERT INTO paper_points (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
                "VALUES ($1, $2, $3, $4, $5, $6)");
   {
     db::Pipeline pipeline(conn);
@@ -199,23 +213,24 @@ TEST(Pipeline, ErrorMidwayRollsBackAndIsReportedWithSqlstate) {
     }
   }
   // The failed batch was rolled back as a unit and the connection is ready for more.
-  EXPECT_EQ(count(conn, "laser_points"), 0);
+  EXPECT_EQ(count(conn, "paper_points"), 0);
 }
 
 TEST(Transaction, RollsBackWhenNotCommitted) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
+  conn.exec(kCreatePoints);
   {
     db::Transaction tx(conn);
-    conn.exec("INSERT INTO laser_points VALUES (1, 1, 0, 1, 1, 't')");
+    conn.exec("INSERT INTO paper_points VALUES (1, 1, 0, 1, 1, 't')");
   }
-  EXPECT_EQ(count(conn, "laser_points"), 0);
+  EXPECT_EQ(count(conn, "paper_points"), 0);
   {
     db::Transaction tx(conn);
-    conn.exec("INSERT INTO laser_points VALUES (1, 1, 0, 1, 1, 't')");
+    conn.exec("INSERT INTO paper_points VALUES (1, 1, 0, 1, 1, 't')");
     tx.commit();
   }
-  EXPECT_EQ(count(conn, "laser_points"), 1);
+  EXPECT_EQ(count(conn, "paper_points"), 1);
 }
 
 }  // namespace

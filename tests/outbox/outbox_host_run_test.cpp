@@ -50,7 +50,7 @@ void fail_scans_at_commit(db::Connection& owner, const std::string& condition,
       "USING ERRCODE = '" +
       errcode +
       "'; END IF; RETURN NULL; END $$;"
-      "CREATE CONSTRAINT TRIGGER fail_scan_commit AFTER INSERT ON laser_scans DEFERRABLE "
+      "CREATE CONSTRAINT TRIGGER fail_scan_commit AFTER INSERT ON laser_scan_data DEFERRABLE "
       "INITIALLY DEFERRED FOR EACH ROW EXECUTE FUNCTION fail_scan_commit()");
 }
 

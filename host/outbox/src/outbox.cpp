@@ -9,6 +9,8 @@
 #include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/outbox/command_issuer.hpp"
+#include "relay/shared/scan_packing.hpp"
+#include "relay/shared/scan_summary.hpp"
 #include "relay/shared/time_text.hpp"
 
 namespace relay::outbox {
@@ -18,20 +20,20 @@ namespace {
 // Staging tables (db::StagedCopy) live in the writer's session only and empty themselves at
 // commit.
 std::string create_staging_sql() {
-  return db::StagedCopy::create_staging_sql("laser_scans", "outbox_scans") + ";" +
+  return db::StagedCopy::create_staging_sql("laser_scan_data", "outbox_scans") + ";" +
          db::StagedCopy::create_staging_sql("detections", "outbox_detections");
 }
 
-template <typename T>
-std::string int_array(const std::vector<T>& values) {
-  std::string out = "{";
-  std::array<char, 24> buf{};
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (i) out += ',';
-    const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), values[i]);
-    out.append(buf.data(), end);
+// bytea in COPY text: the hex form, whose backslash CopyWriter escapes.
+std::string bytea_hex(const std::vector<std::uint8_t>& bytes) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out = "\\x";
+  out.reserve(2 + 2 * bytes.size());
+  for (std::uint8_t b : bytes) {
+    out += kDigits[b >> 4];
+    out += kDigits[b & 15];
   }
-  return out + "}";
+  return out;
 }
 
 void optional_field(db::CopyWriter& copy, const std::optional<double>& v) {
@@ -387,19 +389,33 @@ void Outbox::finish_run() {
 
 Outbox::SensorWritten Outbox::write_scans(db::Connection& conn, std::span<const ScanRecord> rows) {
   if (rows.empty()) return {};
-  db::StagedCopy staged(conn, "laser_scans", "outbox_scans",
-                        "robot_id, scan_seq, sensor_time_ms, host_time, start_step, end_step, "
-                        "angle_min_rad, angle_step_rad, ranges_mm, intensities",
-                        10);
+  // Packed and summarized here, so the database stores each scan in one compact row without
+  // decoding it (schema/010).
+  db::StagedCopy staged(conn, "laser_scan_data", "outbox_scans",
+                        "robot_id, scan_seq, host_time, sensor_time_ms, start_step, end_step, "
+                        "angle_min_rad, angle_step_rad, points, valid_points, nearest_mm, "
+                        "nearest_step, nearest_angle_rad, ranges_packed, intensities_packed",
+                        15,
+                        "NOT EXISTS (SELECT 1 FROM laser_scan_data d WHERE d.robot_id = "
+                        "staged.robot_id AND d.scan_seq = staged.scan_seq)");
   db::CopyWriter& copy = staged.rows();
   for (const ScanRecord& s : rows) {
-    copy.field(s.robot_id).field(s.scan_seq).field(s.sensor_time_ms);
-    copy.field(to_timestamptz(s.host_time)).field(s.start_step).field(s.end_step);
-    copy.field(s.angle_min_rad).field(s.angle_step_rad).field(int_array(s.ranges_mm));
+    const ScanSummary summary =
+        summarize_scan(s.ranges_mm, s.start_step, s.angle_min_rad, s.angle_step_rad);
+    copy.field(s.robot_id).field(s.scan_seq).field(to_timestamptz(s.host_time));
+    copy.field(s.sensor_time_ms).field(s.start_step).field(s.end_step);
+    copy.field(s.angle_min_rad).field(s.angle_step_rad);
+    copy.field(summary.points).field(summary.valid_points);
+    if (summary.has_nearest) {
+      copy.field(summary.nearest_mm).field(summary.nearest_step).field(summary.nearest_angle_rad);
+    } else {
+      copy.null().null().null();
+    }
+    copy.field(bytea_hex(pack_scan_values(s.ranges_mm)));
     if (s.intensities.empty()) {
       copy.null();
     } else {
-      copy.field(int_array(s.intensities));
+      copy.field(bytea_hex(pack_scan_values(s.intensities)));
     }
     copy.end_row();
   }
@@ -409,10 +425,12 @@ Outbox::SensorWritten Outbox::write_scans(db::Connection& conn, std::span<const 
     // The paper's per-point rows are expanded by the server from the staged arrays: the same
     // data crosses the wire once.
     points = conn.exec(
-                     "INSERT INTO laser_points (robot_id, scan_seq, step, data, \"timestamp\", "
-                     "\"time\") SELECT s.robot_id, s.scan_seq, s.start_step + r.i::integer - 1, "
-                     "r.v, s.sensor_time_ms, s.host_time::text FROM outbox_scans s, "
-                     "unnest(s.ranges_mm) WITH ORDINALITY AS r(v, i) ON CONFLICT DO NOTHING")
+                     "INSERT INTO laser_point_data (robot_id, scan_seq, step, data, "
+                     "\"timestamp\", \"time\", host_time) SELECT s.robot_id, s.scan_seq, "
+                     "s.start_step + r.i::integer - 1, r.v, s.sensor_time_ms, s.host_time::text, "
+                     "s.host_time FROM outbox_scans s, "
+                     "unnest(laser_values_unpack(s.ranges_packed)) WITH ORDINALITY AS r(v, i) "
+                     "ON CONFLICT DO NOTHING")
                  .affected_rows();
   }
   return {inserted, points, 0, static_cast<std::int64_t>(rows.size()) - inserted};

@@ -20,8 +20,11 @@ class StagedCopy {
   static std::string create_staging_sql(std::string_view table, std::string_view staging);
 
   // `columns` is the column list, e.g. "robot_id, \"time\", x_m", with `column_count` names.
+  // `keep_where`, when given, is a condition on the staged row (aliased `staged`) that it must
+  // meet to be moved: for a partitioned target, whose unique keys all hold the partition key,
+  // it is where a key without it (robot, seq) is kept unique.
   StagedCopy(Connection& conn, std::string_view table, std::string_view staging,
-             std::string_view columns, int column_count);
+             std::string_view columns, int column_count, std::string_view keep_where = {});
   StagedCopy(const StagedCopy&) = delete;
   StagedCopy& operator=(const StagedCopy&) = delete;
 
