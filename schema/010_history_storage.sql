@@ -143,7 +143,9 @@ BEGIN
         -- Compress every scan: the default target (2 KB) would leave ranges-only rows raw.
         EXECUTE format('ALTER TABLE %s SET (toast_tuple_target = 128)', partition);
     END IF;
-    EXECUTE format('INSERT INTO %s SELECT * FROM relay_moving_rows', p_table);
+    -- Into the partition itself: the rows were stored once already, and an insert through the
+    -- parent would run its statement triggers (the per-second rollup, 012) on them again.
+    EXECUTE format('INSERT INTO %s SELECT * FROM relay_moving_rows', partition);
     DROP TABLE relay_moving_rows;
     INSERT INTO history_partitions VALUES (p_table, partition, v_from, v_to);
     created := true;
@@ -401,8 +403,10 @@ BEGIN
     END IF;
     v_ranges := laser_values_pack(NEW.ranges_mm);
     v_intensities := laser_values_pack(NEW.intensities);
-    -- Serializes writers of the same scan, so the check and the insert agree.
-    PERFORM pg_advisory_xact_lock(hashtext('relay.laser_scans'), hashtext(NEW.robot_id || '/' || NEW.scan_seq));
+    -- Serializes writers of one robot's scans through the view, so the check and the insert
+    -- agree. One lock per robot, not per scan: a statement of many rows must not fill the lock
+    -- table.
+    PERFORM pg_advisory_xact_lock(hashtext('relay.laser_scans'), NEW.robot_id);
     SELECT * INTO v_old FROM laser_scan_data d
     WHERE d.robot_id = NEW.robot_id AND d.scan_seq = NEW.scan_seq LIMIT 1;
     IF FOUND THEN
@@ -504,8 +508,7 @@ DECLARE
     v_at timestamptz := NEW.host_time;
     v_old laser_point_data%ROWTYPE;
 BEGIN
-    PERFORM pg_advisory_xact_lock(hashtext('relay.laser_points'),
-                                  hashtext(NEW.robot_id || '/' || NEW.scan_seq || '/' || NEW.step));
+    PERFORM pg_advisory_xact_lock(hashtext('relay.laser_points'), NEW.robot_id);
     SELECT * INTO v_old FROM laser_point_data p
     WHERE p.robot_id = NEW.robot_id AND p.scan_seq = NEW.scan_seq AND p.step = NEW.step LIMIT 1;
     IF FOUND THEN
