@@ -31,6 +31,35 @@ const std::vector<NamedQuery>& named_queries() {
        "round(execute_latency_ms::numeric, 3) AS execute_ms "
        "FROM command_latency WHERE robot_id = $1::integer ORDER BY seq",
        {"robot"}},
+      {"pose-at-obstacle",
+       "scans between --from and --to with a return within --within mm, and the robot's pose",
+       "SELECT host_time, scan_seq, nearest_mm, "
+       "round(nearest_angle_deg::numeric, 2) AS nearest_angle_deg, odometry_time, "
+       "round(odometry_age_ms::numeric, 3) AS odometry_age_ms, round(x_m::numeric, 4) AS x_m, "
+       "round(y_m::numeric, 4) AS y_m, round(theta_rad::numeric, 4) AS theta_rad, "
+       "round(obstacle_x_m::numeric, 4) AS obstacle_x_m, "
+       "round(obstacle_y_m::numeric, 4) AS obstacle_y_m "
+       "FROM robot_pose_when_obstacle_within($1::integer, $2::timestamptz, $3::timestamptz, "
+       "$4::integer)",
+       {"robot", "from", "to", "within"}},
+      {"commands-around",
+       "commands with their acks and robot events within --window ms of --at",
+       "SELECT source, \"time\", round(offset_ms::numeric, 3) AS offset_ms, seq, kind, mode, "
+       "speed_mps, vx_mps, vy_mps, wz_radps, rule, status, reason, received_at, executed_at, "
+       "event, detail FROM commands_around($1::integer, $2::timestamptz, $3::integer)",
+       {"robot", "at", "window"}},
+      {"closest-per-minute",
+       "closest valid laser return per minute between --from and --to",
+       "SELECT minute, nearest_mm, host_time, scan_seq, step, "
+       "round(angle_deg::numeric, 2) AS angle_deg, scans "
+       "FROM closest_approach_per_minute($1::integer, $2::timestamptz, $3::timestamptz)",
+       {"robot", "from", "to"}},
+      {"scan-xy",
+       "the valid returns of the scan closest to --at as x, y in the laser frame",
+       "SELECT scan_seq, host_time, step, range_mm, round(angle_rad::numeric, 6) AS angle_rad, "
+       "round(x_m::numeric, 4) AS x_m, round(y_m::numeric, 4) AS y_m "
+       "FROM scan_points_xy($1::integer, $2::timestamptz)",
+       {"robot", "at"}},
   };
   return queries;
 }

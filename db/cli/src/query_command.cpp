@@ -32,6 +32,8 @@ int query_command(const std::vector<std::string>& args) {
       "from", po::value<std::string>()->default_value("-infinity"), "start time (timestamptz)")(
       "to", po::value<std::string>()->default_value("infinity"), "end time (timestamptz)")(
       "at", po::value<std::string>()->default_value("now"), "time to look near (timestamptz)")(
+      "within", po::value<int>()->default_value(500), "obstacle distance (mm)")(
+      "window", po::value<int>()->default_value(2000), "time either side of --at (ms)")(
       "format", po::value<std::string>()->default_value("table"), "table or csv")(
       "list", "list the named queries");
   cli::add_common_options(options);
@@ -52,8 +54,8 @@ int query_command(const std::vector<std::string>& args) {
   const OutputFormat format = parse_output_format(vm["format"].as<std::string>());
   db::Params params;
   for (const std::string& flag : query->flags) {
-    if (flag == "robot") {
-      params.add(static_cast<std::int64_t>(vm["robot"].as<int>()));
+    if (flag == "robot" || flag == "within" || flag == "window") {
+      params.add(static_cast<std::int64_t>(vm[flag].as<int>()));
     } else {
       params.add(vm[flag].as<std::string>());
     }
@@ -65,8 +67,11 @@ int query_command(const std::vector<std::string>& args) {
   try {
     result = conn.exec(query->sql, params);
   } catch (const db::DbError& e) {
-    // 22007/22008: a --from/--to/--at the server cannot read as a time is the user's input.
-    if (e.sqlstate() == "22007" || e.sqlstate() == "22008") throw cli::UsageError(e.what());
+    // 22007/22008: a --from/--to/--at the server cannot read as a time is the user's input;
+    // 22023: a value the query refuses (a negative --window).
+    if (e.sqlstate() == "22007" || e.sqlstate() == "22008" || e.sqlstate() == "22023") {
+      throw cli::UsageError(e.what());
+    }
     throw;
   }
   print_result(std::cout, result, format);
