@@ -317,8 +317,8 @@ std::size_t partitions_named(const std::string& plan, const std::string& prefix)
   std::set<std::string> names;
   for (std::size_t at = plan.find(" on " + prefix); at != std::string::npos;
        at = plan.find(" on " + prefix, at + 1)) {
-    const std::size_t start = at + 4;
-    names.insert(plan.substr(start, plan.find_first_of(" \n", start) - start));
+    // <table>_pYYYYMMDD_HHMM, whether the line names the partition or one of its indexes.
+    names.insert(plan.substr(at + 4, prefix.size() + 13));
   }
   return names.size();
 }
@@ -354,6 +354,7 @@ TEST(HistoryStorage, NamedQueriesReadOnlyThePartitionsTheyAskAbout) {
   EXPECT_NE(nearest.find(yesterday_partition), std::string::npos) << nearest;
   EXPECT_EQ(nearest.find("laser_scan_data_default"), std::string::npos) << nearest;
   EXPECT_EQ(partitions_named(nearest, "laser_scan_data_p"), 1u) << nearest;
+  EXPECT_EQ(partitions_named(nearest, "laser_scan_seconds_p"), 1u) << nearest;
   // The answer is yesterday's scans, each second with its nearest range.
   EXPECT_EQ(count(conn,
                   "SELECT sum(scans) FROM nearest_obstacle_per_second(1, "
@@ -617,6 +618,93 @@ TEST(HistoryStorage, AMigrationInterruptedHalfwayIsNotAppliedAtAll) {
   db::Migrator(RELAY_SCHEMA_DIR_FOR_TESTS).migrate(conn);
   EXPECT_GE(schema_version(conn), 10);
   EXPECT_EQ(conn.exec(kFingerprintSql).text(0, 0), before);
+}
+
+}  // namespace
+}  // namespace relay
+
+namespace relay {
+namespace {
+
+// nearest_obstacle_per_second computed straight from the scans' summaries, as 010 did, for the
+// rollup (012) to be checked against; rows that differ either way (0 when they agree).
+constexpr const char* kRollupMismatchSql = R"(
+    WITH direct AS (
+        SELECT g.second, g.m[1]::integer AS nearest_mm, g.m[2]::integer AS step,
+               degrees(g.m[3]) AS angle_deg, g.scans
+        FROM (SELECT date_trunc('second', s.host_time) AS second,
+                     min(ARRAY[s.nearest_mm, s.nearest_step, s.nearest_angle_rad])
+                         FILTER (WHERE s.nearest_mm IS NOT NULL) AS m,
+                     count(*) AS scans
+              FROM laser_scan_summaries s
+              WHERE s.robot_id = $1 AND s.host_time >= $2::timestamptz AND s.host_time < $3::timestamptz
+              GROUP BY 1) g
+        WHERE g.m IS NOT NULL),
+    rolled AS (SELECT * FROM nearest_obstacle_per_second($1, $2::timestamptz, $3::timestamptz))
+    SELECT (SELECT count(*) FROM (SELECT * FROM direct EXCEPT ALL SELECT * FROM rolled) a) +
+           (SELECT count(*) FROM (SELECT * FROM rolled EXCEPT ALL SELECT * FROM direct) b)
+)";
+
+// Scans of robot 4 in one second-aligned stretch, written in batches that share seconds, some
+// with no valid return, so the rollup merges rows of one second from several statements.
+void store_batches(db::Connection& conn, int first_seq, int scans, int batch) {
+  for (int start = first_seq; start < first_seq + scans; start += batch) {
+    db::Params p;
+    p.add(start).add(std::min(start + batch, first_seq + scans) - 1);
+    conn.exec(
+        "INSERT INTO laser_scans (robot_id, scan_seq, sensor_time_ms, host_time, start_step, "
+        "end_step, ranges_mm) SELECT 4, g, g, timestamptz '2026-12-17 08:00:00+00' + g * "
+        "interval '25 ms', 0, 4, CASE WHEN g % 9 = 0 THEN ARRAY[1, 2, 3, 4, 5] ELSE "
+        "ARRAY[900 - (g * 37) % 400, 19, 700 + g % 5, (g * 53) % 1000 + 20, 600] END "
+        "FROM generate_series($1::integer, $2::integer) g",
+        p);
+  }
+}
+
+TEST(ScanSeconds, TheRollupGivesTheAnswersOfTheScansThemselves) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  store_batches(conn, 1, 1200, 7);  // 30 s of scans in batches that split seconds
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"-infinity", "infinity"},
+           {"2026-12-17 08:00:05+00", "2026-12-17 08:00:17+00"},
+           {"2026-12-17 08:00:05.3+00", "2026-12-17 08:00:17.61+00"},
+           {"2026-12-17 08:00:09.1+00", "2026-12-17 08:00:09.7+00"},
+           {"2026-12-17 08:00:09.5+00", "2026-12-17 08:00:10+00"},
+           {"2026-12-17 08:00:29.9+00", "infinity"}}) {
+    EXPECT_EQ(count(conn, kRollupMismatchSql, db::Params().add(4).add(from).add(to)), 0)
+        << from << " to " << to;
+  }
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 4"), 1200);
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM scans_per_minute WHERE robot_id = 4"), 1200);
+  EXPECT_EQ(count(conn, "SELECT sum(points) FROM scans_per_minute WHERE robot_id = 4"), 1200 * 5);
+}
+
+// A retried batch (ON CONFLICT DO NOTHING) and rows moved out of the default partition are not
+// counted twice.
+TEST(ScanSeconds, RetriesAndPartitionMovesAreCountedOnce) {
+  testing::TestDatabase database;
+  db::Connection conn = database.connect();
+  conn.exec("CREATE TEMP TABLE staged (LIKE laser_scan_data)");
+  conn.exec(
+      "INSERT INTO staged SELECT 5, g, now() - interval '2 days' + g * interval '25 ms', g, 0, 0, "
+      "0, 0.1, 1, 1, 500 + g, 0, 0, laser_values_pack(ARRAY[500 + g]), NULL "
+      "FROM generate_series(1, 100) g");
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    conn.exec("INSERT INTO laser_scan_data SELECT * FROM staged ON CONFLICT DO NOTHING");
+  }
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 5"), 100);
+  // Two days ago has no partition yet: the rows wait in the default ones until maintenance.
+  EXPECT_EQ(count(conn, "SELECT count(*) FROM laser_scan_seconds_default"),
+            count(conn,
+                  "SELECT count(DISTINCT date_trunc('second', host_time)) FROM "
+                  "laser_scan_data_default"));
+  conn.exec("SELECT * FROM relay_history_maintain(30)");
+  EXPECT_EQ(count(conn, "SELECT count(*) FROM laser_scan_seconds_default"), 0);
+  EXPECT_EQ(count(conn, "SELECT count(*) FROM laser_scan_data_default"), 0);
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 5"), 100);
+  EXPECT_EQ(count(conn, kRollupMismatchSql, db::Params().add(5).add("-infinity").add("infinity")),
+            0);
 }
 
 }  // namespace
