@@ -127,3 +127,21 @@ CREATE OR REPLACE VIEW scans_per_minute WITH (security_invoker = true) AS
            max(last_scan) AS last_scan
     FROM laser_scan_seconds
     GROUP BY robot_id, date_trunc('minute', second);
+
+-- The scan closest to a moment, as 003 defined it, from the compact rows: its nearest return from
+-- its summary, and only its own ranges decoded.
+CREATE OR REPLACE FUNCTION scan_closest_to(p_robot_id integer, p_at timestamptz)
+RETURNS TABLE (scan_seq bigint, host_time timestamptz, sensor_time_ms integer,
+               offset_ms double precision, points integer, nearest_mm integer, ranges_mm integer[])
+LANGUAGE sql STABLE AS $$
+    SELECT s.scan_seq, s.host_time, s.sensor_time_ms,
+           extract(epoch FROM s.host_time - p_at) * 1000.0, s.points, s.nearest_mm,
+           laser_values_unpack(s.ranges_packed)
+    FROM ((SELECT * FROM laser_scan_data d
+           WHERE d.robot_id = p_robot_id AND d.host_time <= p_at ORDER BY d.host_time DESC LIMIT 1)
+          UNION ALL
+          (SELECT * FROM laser_scan_data d
+           WHERE d.robot_id = p_robot_id AND d.host_time > p_at ORDER BY d.host_time LIMIT 1)) s
+    ORDER BY abs(extract(epoch FROM s.host_time - p_at))
+    LIMIT 1
+$$;
