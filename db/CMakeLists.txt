@@ -6,6 +6,7 @@ add_library(relay_db
   src/connection.cpp
   src/transaction.cpp
   src/copy_writer.cpp
+  src/binary_copy_writer.cpp
   src/staged_copy.cpp
   src/pipeline.cpp
   src/dsn.cpp

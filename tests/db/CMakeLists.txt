@@ -11,6 +11,7 @@ add_executable(db_tests
   migrator_test.cpp
   copy_pipeline_test.cpp
   connection_test.cpp
+  binary_copy_test.cpp
   roles_test.cpp
   schema_test.cpp
   relay_db_cli_test.cpp
