@@ -115,7 +115,8 @@ TEST(RelayDbCli, BenchWritesStoresEveryRowAndWritesCsvAndPng) {
       quoted(out.string()) + " --db " + quoted(host.dsn()));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("synchronous_commit="), std::string::npos);
-  for (const char* method : {"paper1", "paper2", "copy", "pipeline", "array-row", "psql-copy"}) {
+  for (const char* method : {"paper1", "paper2", "copy", "copy-binary", "copy-binary-array",
+                             "pipeline", "array-row", "psql-copy"}) {
     const std::string needle = std::string(" ").append(method).append(" ");
     EXPECT_NE(r.output.find(needle), std::string::npos) << method << "\n" << r.output;
   }
@@ -123,7 +124,7 @@ TEST(RelayDbCli, BenchWritesStoresEveryRowAndWritesCsvAndPng) {
   std::string line;
   int lines = 0;
   while (std::getline(raw, line)) ++lines;
-  EXPECT_EQ(lines, 1 + 1 + 2 * 9);  // header, paper1 once, 2 x (8 other methods + psql)
+  EXPECT_EQ(lines, 1 + 1 + 2 * 11);  // header, paper1 once, 2 x (10 other methods + psql)
   EXPECT_GT(std::filesystem::file_size(out / "bench-writes.png"), 1000u);
   // The benchmark works in its own schema and leaves the recorded history alone, apart from the
   // scans it was asked to record.

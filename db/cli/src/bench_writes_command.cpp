@@ -283,6 +283,7 @@ int bench_writes_command(const std::vector<std::string>& args) {
 
   const MethodRun* best = nullptr;
   const MethodRun* copy = nullptr;
+  const MethodRun* copy_binary = nullptr;
   const MethodRun* psql = nullptr;
   for (const MethodRun& r : runs) {
     if (r.name == "psql-copy") {
@@ -290,6 +291,7 @@ int bench_writes_command(const std::vector<std::string>& args) {
       continue;
     }
     if (r.name == "copy") copy = &r;
+    if (r.name == "copy-binary") copy_binary = &r;
     if (best == nullptr || r.stats.median < best->stats.median) best = &r;
   }
   if (best != nullptr) {
@@ -300,6 +302,12 @@ int bench_writes_command(const std::vector<std::string>& args) {
   if (copy != nullptr && psql != nullptr) {
     std::cout << "copy vs psql \\copy: " << fixed(copy->stats.median / psql->stats.median, 2)
               << "x psql's median (" << fixed(copy->stats.median * 1e3, 3) << " ms vs "
+              << fixed(psql->stats.median * 1e3, 3) << " ms)\n";
+  }
+  if (copy_binary != nullptr && psql != nullptr) {
+    std::cout << "copy-binary vs psql \\copy: "
+              << fixed(psql->stats.median / copy_binary->stats.median, 2) << "x psql's speed ("
+              << fixed(copy_binary->stats.median * 1e3, 3) << " ms vs "
               << fixed(psql->stats.median * 1e3, 3) << " ms)\n";
   }
 

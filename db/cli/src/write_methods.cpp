@@ -1,7 +1,11 @@
 #include "relay/dbcli/write_methods.hpp"
 
+#include <chrono>
+#include <cstdio>
 #include <optional>
+#include <stdexcept>
 
+#include "relay/db/binary_copy_writer.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/pipeline.hpp"
@@ -221,6 +225,70 @@ class CopyText final : public PersistentMethod {
   }
 };
 
+// The same rows as CopyText, sent as binary COPY: the server reads integers and the text column
+// as they are instead of parsing every field of 1081 rows.
+class CopyBinary final : public PersistentMethod {
+ public:
+  std::string name() const override { return "copy-binary"; }
+  std::string description() const override { return "COPY FROM STDIN, binary format"; }
+  void write(const Transmission& t) override {
+    db::BinaryCopyWriter copy(conn(),
+                              "COPY " + kPoints +
+                                  " (robot_id, scan_seq, step, data, \"timestamp\", \"time\") "
+                                  "FROM STDIN (FORMAT binary)",
+                              6);
+    for (const ScanPoint& p : t.points) {
+      copy.int4(t.robot_id).int8(t.scan_seq).int4(p.step).int4(p.data_mm);
+      copy.int4(p.timestamp_ms).text(p.time);
+      copy.end_row();
+    }
+    copy.finish();
+  }
+};
+
+// Binary COPY carries timestamptz as microseconds, so the transmission's text time (what the
+// text methods send) is read back into a time point: "YYYY-MM-DD HH:MM:SS.ffffff+00".
+TimePoint parse_utc_time(const std::string& text) {
+  int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0, fraction = 0;
+  if (std::sscanf(text.c_str(), "%d-%d-%d %d:%d:%d.%6d+00", &year, &month, &day, &hour, &minute,
+                  &second, &fraction) != 7) {
+    throw std::runtime_error("host time \"" + text + "\" is not UTC timestamptz text");
+  }
+  using namespace std::chrono;
+  const sys_days date =
+      year_month_day{std::chrono::year(year), std::chrono::month(month), std::chrono::day(day)};
+  return TimePoint(duration_cast<microseconds>(date.time_since_epoch()) + hours(hour) +
+                   minutes(minute) + seconds(second) + microseconds(fraction));
+}
+
+// One laser_scans row per transmission, by binary COPY: the ranges travel as a binary int4[]
+// the server takes without parsing an array literal.
+class CopyBinaryArray final : public PersistentMethod {
+ public:
+  std::string name() const override { return "copy-binary-array"; }
+  std::string description() const override {
+    return "the whole scan as one laser_scans row, binary COPY of an int4[]";
+  }
+  bool stores_array_row() const override { return true; }
+  void write(const Transmission& t) override {
+    ranges_.clear();
+    for (const ScanPoint& p : t.points) ranges_.push_back(p.data_mm);
+    db::BinaryCopyWriter copy(conn(),
+                              "COPY " + kScans +
+                                  " (robot_id, scan_seq, sensor_time_ms, host_time, start_step, "
+                                  "end_step, ranges_mm) FROM STDIN (FORMAT binary)",
+                              7);
+    copy.int4(t.robot_id).int8(t.scan_seq).int4(t.sensor_time_ms);
+    copy.timestamptz(parse_utc_time(t.host_time));
+    copy.int4(t.points.front().step).int4(t.points.back().step).int4_array(ranges_);
+    copy.end_row();
+    copy.finish();
+  }
+
+ private:
+  std::vector<std::int32_t> ranges_;
+};
+
 class ArrayRow final : public PersistentMethod {
  public:
   std::string name() const override { return "array-row"; }
@@ -248,7 +316,8 @@ class ArrayRow final : public PersistentMethod {
 
 std::vector<std::string> write_method_names() {
   return {"paper1",        "paper2",   "row-autocommit", "row-transaction", "multi-row-insert",
-          "unnest-insert", "pipeline", "copy",           "array-row"};
+          "unnest-insert", "pipeline", "copy",           "copy-binary",     "copy-binary-array",
+          "array-row"};
 }
 
 std::unique_ptr<WriteMethod> make_write_method(const std::string& name) {
@@ -260,6 +329,8 @@ std::unique_ptr<WriteMethod> make_write_method(const std::string& name) {
   if (name == "unnest-insert") return std::make_unique<UnnestArrays>();
   if (name == "pipeline") return std::make_unique<PipelineInsert>();
   if (name == "copy") return std::make_unique<CopyText>();
+  if (name == "copy-binary") return std::make_unique<CopyBinary>();
+  if (name == "copy-binary-array") return std::make_unique<CopyBinaryArray>();
   if (name == "array-row") return std::make_unique<ArrayRow>();
   return nullptr;
 }
