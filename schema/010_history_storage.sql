@@ -315,9 +315,10 @@ CREATE TABLE laser_scan_data (
 -- MAIN: compressed in the row, moved out of line only past a whole page.
 ALTER TABLE laser_scan_data ALTER COLUMN ranges_packed SET STORAGE MAIN,
                             ALTER COLUMN intensities_packed SET STORAGE MAIN;
--- Time-range questions are answered from this index alone.
+-- Time-range questions are answered from this index alone: it holds every column of
+-- laser_scan_summaries.
 CREATE INDEX laser_scan_data_time ON laser_scan_data (robot_id, host_time)
-    INCLUDE (nearest_mm, nearest_step, nearest_angle_rad, points, valid_points);
+    INCLUDE (scan_seq, nearest_mm, nearest_step, nearest_angle_rad, points, valid_points);
 
 SELECT pg_temp.relay_register('laser_scan_data', 'host_time');
 SELECT pg_temp.relay_partition_like('laser_scan_data', 'laser_scans_before_010');

@@ -4,17 +4,24 @@
 -- the inserting statement's transaction, from the rows that statement stored, so it cannot
 -- disagree with the scans whoever writes them.
 CREATE TABLE laser_scan_seconds (
-    robot_id           integer          NOT NULL,
-    second             timestamptz      NOT NULL,
-    scans              integer          NOT NULL,
-    points             bigint           NOT NULL,
-    first_scan         timestamptz      NOT NULL,
-    last_scan          timestamptz      NOT NULL,
+    robot_id                 integer          NOT NULL,
+    second                   timestamptz      NOT NULL,
+    scans                    integer          NOT NULL,
+    points                   bigint           NOT NULL,
+    first_scan               timestamptz      NOT NULL,
+    last_scan                timestamptz      NOT NULL,
     -- The second's nearest valid return: the smallest range, among equal ranges the lowest step,
-    -- then the lowest angle. NULL when no scan of the second had one.
-    nearest_mm         integer,
-    nearest_step       integer,
-    nearest_angle_rad  double precision,
+    -- then the lowest angle (nearest_obstacle_per_second's order). NULL when no scan of the
+    -- second had one.
+    nearest_mm               integer,
+    nearest_step             integer,
+    nearest_angle_rad        double precision,
+    -- The first scan of the second to come that near (earliest host time, then lowest seq:
+    -- closest_approach_per_minute's order), with its step and angle.
+    first_nearest_time       timestamptz,
+    first_nearest_seq        bigint,
+    first_nearest_step       integer,
+    first_nearest_angle_rad  double precision,
     PRIMARY KEY (robot_id, second)
 ) PARTITION BY RANGE (second);
 
@@ -26,35 +33,66 @@ BEGIN
                                        'public.laser_scan_seconds_default'::regclass);
 END $$;
 
--- Folds rows of laser_scan_data (a statement's new rows, or the backfill) into the rollup.
-CREATE FUNCTION laser_scan_seconds_fold() RETURNS trigger
-LANGUAGE plpgsql SECURITY DEFINER SET search_path = pg_catalog, public AS $$
-BEGIN
+-- The one statement that folds rows shaped like laser_scan_data, from the relation named
+-- p_rows, into the rollup: the trigger runs it on a statement's new rows (a transition table is
+-- visible only to the trigger function's own statements, hence a statement text, not a
+-- function), this migration once on the scans already stored. p_rows is this schema's own
+-- identifier, never data.
+CREATE FUNCTION laser_scan_seconds_fold_sql(p_rows text) RETURNS text
+LANGUAGE sql IMMUTABLE AS $fold$
+    SELECT format($sql$
     INSERT INTO laser_scan_seconds AS t
     SELECT g.robot_id, g.second, g.scans, g.points, g.first_scan, g.last_scan,
-           g.m[1]::integer, g.m[2]::integer, g.m[3]
+           g.m[1]::integer, g.m[2]::integer, g.m[3],
+           f.host_time, f.scan_seq, f.nearest_step, f.nearest_angle_rad
     FROM (SELECT n.robot_id, date_trunc('second', n.host_time) AS second,
                  count(*)::integer AS scans, sum(n.points) AS points,
                  min(n.host_time) AS first_scan, max(n.host_time) AS last_scan,
                  -- Arrays compare element by element; ranges and steps are exact in float8.
                  min(ARRAY[n.nearest_mm, n.nearest_step, n.nearest_angle_rad])
                      FILTER (WHERE n.nearest_mm IS NOT NULL) AS m
-          FROM new_scans n
+          FROM %1$I n
           WHERE isfinite(n.host_time)
           GROUP BY 1, 2) g
+    LEFT JOIN (SELECT DISTINCT ON (n.robot_id, date_trunc('second', n.host_time))
+                      n.robot_id, date_trunc('second', n.host_time) AS second, n.host_time,
+                      n.scan_seq, n.nearest_step, n.nearest_angle_rad
+               FROM %1$I n
+               WHERE isfinite(n.host_time) AND n.nearest_mm IS NOT NULL
+               ORDER BY n.robot_id, date_trunc('second', n.host_time), n.nearest_mm,
+                        n.host_time, n.scan_seq) f USING (robot_id, second)
     ON CONFLICT (robot_id, second) DO UPDATE SET
         scans = t.scans + EXCLUDED.scans,
         points = t.points + EXCLUDED.points,
         first_scan = least(t.first_scan, EXCLUDED.first_scan),
         last_scan = greatest(t.last_scan, EXCLUDED.last_scan),
         (nearest_mm, nearest_step, nearest_angle_rad) = (
-            SELECT CASE WHEN keep_new THEN EXCLUDED.nearest_mm ELSE t.nearest_mm END,
-                   CASE WHEN keep_new THEN EXCLUDED.nearest_step ELSE t.nearest_step END,
-                   CASE WHEN keep_new THEN EXCLUDED.nearest_angle_rad ELSE t.nearest_angle_rad END
+            SELECT CASE WHEN k THEN EXCLUDED.nearest_mm ELSE t.nearest_mm END,
+                   CASE WHEN k THEN EXCLUDED.nearest_step ELSE t.nearest_step END,
+                   CASE WHEN k THEN EXCLUDED.nearest_angle_rad ELSE t.nearest_angle_rad END
             FROM (SELECT EXCLUDED.nearest_mm IS NOT NULL AND
                          (t.nearest_mm IS NULL OR
                           (EXCLUDED.nearest_mm, EXCLUDED.nearest_step, EXCLUDED.nearest_angle_rad) <
-                          (t.nearest_mm, t.nearest_step, t.nearest_angle_rad)) AS keep_new) k);
+                          (t.nearest_mm, t.nearest_step, t.nearest_angle_rad)) AS k) keep),
+        (first_nearest_time, first_nearest_seq, first_nearest_step, first_nearest_angle_rad) = (
+            SELECT CASE WHEN k THEN EXCLUDED.first_nearest_time ELSE t.first_nearest_time END,
+                   CASE WHEN k THEN EXCLUDED.first_nearest_seq ELSE t.first_nearest_seq END,
+                   CASE WHEN k THEN EXCLUDED.first_nearest_step ELSE t.first_nearest_step END,
+                   CASE WHEN k THEN EXCLUDED.first_nearest_angle_rad
+                        ELSE t.first_nearest_angle_rad END
+            FROM (SELECT EXCLUDED.nearest_mm IS NOT NULL AND
+                         (t.nearest_mm IS NULL OR
+                          (EXCLUDED.nearest_mm, EXCLUDED.first_nearest_time,
+                           EXCLUDED.first_nearest_seq) <
+                          (t.nearest_mm, t.first_nearest_time, t.first_nearest_seq)) AS k) keep)
+    $sql$, p_rows)
+$fold$;
+REVOKE ALL ON FUNCTION laser_scan_seconds_fold_sql(text) FROM PUBLIC;
+
+CREATE FUNCTION laser_scan_seconds_fold() RETURNS trigger
+LANGUAGE plpgsql SECURITY DEFINER SET search_path = pg_catalog, public AS $$
+BEGIN
+    EXECUTE laser_scan_seconds_fold_sql('new_scans');
     RETURN NULL;
 END $$;
 REVOKE ALL ON FUNCTION laser_scan_seconds_fold() FROM PUBLIC;
@@ -73,20 +111,8 @@ BEGIN
                 WHERE p.table_name = 'laser_scan_data'::regclass LOOP
         PERFORM relay_history_create_partition('laser_scan_seconds', v_at);
     END LOOP;
+    EXECUTE laser_scan_seconds_fold_sql('laser_scan_data');
 END $$;
-CREATE TEMP TABLE new_scans AS SELECT * FROM laser_scan_data;
-INSERT INTO laser_scan_seconds
-SELECT g.robot_id, g.second, g.scans, g.points, g.first_scan, g.last_scan,
-       g.m[1]::integer, g.m[2]::integer, g.m[3]
-FROM (SELECT n.robot_id, date_trunc('second', n.host_time) AS second,
-             count(*)::integer AS scans, sum(n.points) AS points,
-             min(n.host_time) AS first_scan, max(n.host_time) AS last_scan,
-             min(ARRAY[n.nearest_mm, n.nearest_step, n.nearest_angle_rad])
-                 FILTER (WHERE n.nearest_mm IS NOT NULL) AS m
-      FROM new_scans n
-      WHERE isfinite(n.host_time)
-      GROUP BY 1, 2) g;
-DROP TABLE new_scans;
 
 REVOKE ALL ON laser_scan_seconds FROM PUBLIC;
 GRANT SELECT ON laser_scan_seconds TO relay_writer, relay_analyst;
@@ -144,4 +170,36 @@ LANGUAGE sql STABLE AS $$
            WHERE d.robot_id = p_robot_id AND d.host_time > p_at ORDER BY d.host_time LIMIT 1)) s
     ORDER BY abs(extract(epoch FROM s.host_time - p_at))
     LIMIT 1
+$$;
+
+-- closest_approach_per_minute (011) with the same answers, from the rollup: whole seconds from
+-- it, the seconds a window cuts from their scans.
+CREATE OR REPLACE FUNCTION closest_approach_per_minute(p_robot_id integer, p_from timestamptz,
+                                                       p_to timestamptz)
+RETURNS TABLE (minute timestamptz, nearest_mm integer, host_time timestamptz, scan_seq bigint,
+               step integer, angle_deg double precision, scans bigint)
+LANGUAGE sql STABLE AS $$
+    SELECT d.minute, d.mm, d.at, d.seq, d.step, degrees(d.angle), d.scans
+    FROM (SELECT DISTINCT ON (x.minute) x.minute, x.mm, x.at, x.seq, x.step, x.angle,
+                 sum(x.scans) OVER (PARTITION BY x.minute) AS scans
+          FROM (SELECT date_trunc('minute', r.second) AS minute, r.scans, r.nearest_mm AS mm,
+                       r.first_nearest_time AS at, r.first_nearest_seq AS seq,
+                       r.first_nearest_step AS step, r.first_nearest_angle_rad AS angle
+                FROM laser_scan_seconds r
+                WHERE r.robot_id = p_robot_id AND r.second >= p_from AND r.second < p_to
+                  AND r.second + interval '1 second' <= p_to
+                UNION ALL
+                SELECT date_trunc('minute', s.host_time), 1, s.nearest_mm, s.host_time,
+                       s.scan_seq, s.nearest_step, s.nearest_angle_rad
+                FROM laser_scan_data s
+                WHERE s.robot_id = p_robot_id
+                  AND ((s.host_time >= p_from
+                        AND s.host_time < least(p_to, date_trunc('second', p_from)
+                                                      + interval '1 second')
+                        AND date_trunc('second', p_from) < p_from)
+                       OR (s.host_time >= greatest(p_from, date_trunc('second', p_to))
+                           AND s.host_time < p_to))) x
+          ORDER BY x.minute, x.mm NULLS LAST, x.at, x.seq) d
+    WHERE d.mm IS NOT NULL
+    ORDER BY d.minute
 $$;

@@ -645,6 +645,27 @@ constexpr const char* kRollupMismatchSql = R"(
            (SELECT count(*) FROM (SELECT * FROM rolled EXCEPT ALL SELECT * FROM direct) b)
 )";
 
+// closest_approach_per_minute as 011 computed it from the summaries, against the rollup's.
+constexpr const char* kClosestMismatchSql = R"(
+    WITH direct AS (
+        SELECT d.minute, d.nearest_mm, d.host_time, d.scan_seq, d.nearest_step AS step,
+               degrees(d.nearest_angle_rad) AS angle_deg, d.scans
+        FROM (SELECT DISTINCT ON (date_trunc('minute', s.host_time))
+                     date_trunc('minute', s.host_time) AS minute, s.nearest_mm, s.host_time,
+                     s.scan_seq, s.nearest_step, s.nearest_angle_rad, count(*) OVER w AS scans
+              FROM laser_scan_summaries s
+              WHERE s.robot_id = $1 AND s.host_time >= $2::timestamptz AND s.host_time < $3::timestamptz
+              WINDOW w AS (PARTITION BY date_trunc('minute', s.host_time)
+                           ORDER BY s.nearest_mm NULLS LAST, s.host_time, s.scan_seq
+                           ROWS BETWEEN UNBOUNDED PRECEDING AND UNBOUNDED FOLLOWING)
+              ORDER BY date_trunc('minute', s.host_time), s.nearest_mm NULLS LAST, s.host_time,
+                       s.scan_seq) d
+        WHERE d.nearest_mm IS NOT NULL),
+    rolled AS (SELECT * FROM closest_approach_per_minute($1, $2::timestamptz, $3::timestamptz))
+    SELECT (SELECT count(*) FROM (SELECT * FROM direct EXCEPT ALL SELECT * FROM rolled) a) +
+           (SELECT count(*) FROM (SELECT * FROM rolled EXCEPT ALL SELECT * FROM direct) b)
+)";
+
 // Scans of robot 4 in one second-aligned stretch, written in batches that share seconds, some
 // with no valid return, so the rollup merges rows of one second from several statements.
 void store_batches(db::Connection& conn, int first_seq, int scans, int batch) {
@@ -664,20 +685,24 @@ void store_batches(db::Connection& conn, int first_seq, int scans, int batch) {
 TEST(ScanSeconds, TheRollupGivesTheAnswersOfTheScansThemselves) {
   testing::TestDatabase database;
   db::Connection conn = database.connect();
-  store_batches(conn, 1, 1200, 7);  // 30 s of scans in batches that split seconds
+  store_batches(conn, 1, 1200, 7);      // 30 s of scans in batches that split seconds
+  store_batches(conn, 3000, 2400, 13);  // and a minute and more, to split minutes
   for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
            {"-infinity", "infinity"},
            {"2026-12-17 08:00:05+00", "2026-12-17 08:00:17+00"},
            {"2026-12-17 08:00:05.3+00", "2026-12-17 08:00:17.61+00"},
            {"2026-12-17 08:00:09.1+00", "2026-12-17 08:00:09.7+00"},
            {"2026-12-17 08:00:09.5+00", "2026-12-17 08:00:10+00"},
-           {"2026-12-17 08:00:29.9+00", "infinity"}}) {
+           {"2026-12-17 08:00:29.9+00", "infinity"},
+           {"2026-12-17 08:01:30.3+00", "2026-12-17 08:02:41.7+00"}}) {
     EXPECT_EQ(count(conn, kRollupMismatchSql, db::Params().add(4).add(from).add(to)), 0)
         << from << " to " << to;
+    EXPECT_EQ(count(conn, kClosestMismatchSql, db::Params().add(4).add(from).add(to)), 0)
+        << from << " to " << to;
   }
-  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 4"), 1200);
-  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM scans_per_minute WHERE robot_id = 4"), 1200);
-  EXPECT_EQ(count(conn, "SELECT sum(points) FROM scans_per_minute WHERE robot_id = 4"), 1200 * 5);
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 4"), 3600);
+  EXPECT_EQ(count(conn, "SELECT sum(scans) FROM scans_per_minute WHERE robot_id = 4"), 3600);
+  EXPECT_EQ(count(conn, "SELECT sum(points) FROM scans_per_minute WHERE robot_id = 4"), 3600 * 5);
 }
 
 // A retried batch (ON CONFLICT DO NOTHING) and rows moved out of the default partition are not

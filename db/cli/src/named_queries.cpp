@@ -25,12 +25,14 @@ const std::vector<NamedQuery>& named_queries() {
        "WHERE robot_id = $1::integer ORDER BY minute",
        {"robot"}},
       {"command-latency",
-       "every command with its ack and how long the robot took to receive and execute it",
+       "every command issued between --from and --to with its ack and how long the robot took "
+       "to receive and execute it",
        "SELECT seq, kind, mode, rule, issued_at, status, reason, "
        "round(receive_latency_ms::numeric, 3) AS receive_ms, "
        "round(execute_latency_ms::numeric, 3) AS execute_ms "
-       "FROM command_latency WHERE robot_id = $1::integer ORDER BY seq",
-       {"robot"}},
+       "FROM command_latency WHERE robot_id = $1::integer AND issued_at >= $2::timestamptz "
+       "AND (issued_at < $3::timestamptz OR $3::timestamptz = 'infinity') ORDER BY seq",
+       {"robot", "from", "to"}},
       {"pose-at-obstacle",
        "scans between --from and --to with a return within --within mm, and the robot's pose",
        "SELECT host_time, scan_seq, nearest_mm, "
