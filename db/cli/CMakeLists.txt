@@ -21,13 +21,18 @@ add_library(relay_db_cli
   src/bench_latency_command.cpp
   src/fault_figures.cpp
   src/fault_report_command.cpp
+  src/bench_history_command.cpp
+  src/history_generator.cpp
+  src/history_loader.cpp
+  src/history_queries.cpp
+  src/history_figures.cpp
   src/retention_command.cpp
 )
 add_library(relay::db_cli ALIAS relay_db_cli)
 target_include_directories(relay_db_cli PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(relay_db_cli PUBLIC relay::db relay::cli relay::signing
-  PRIVATE relay::report spdlog::spdlog nlohmann_json::nlohmann_json)
+  PRIVATE relay::report relay::sim_world spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(relay-db relay_db_main.cpp)
 target_link_libraries(relay-db PRIVATE relay::db_cli relay::cli)

@@ -13,6 +13,7 @@ constexpr const char* kUsage =
     "  add-login KIND NAME  provision a host, robot, analyst or operator login (as the owner)\n"
     "  bench writes      batch vs per-row write benchmark (the paper's Tables 5-7)\n"
     "  bench latency     commit-to-CAN latency through relay-lower, NOTIFY vs polling\n"
+    "  bench history     sensor-history ingest and named-query times over synthetic robot-hours\n"
     "  fault-report      figures of a fault injected into a running relay (the lab's tests)\n"
     "  retention         create history partitions ahead, drop those past --keep-days\n"
     "every command takes --db DSN (else $RELAY_DB, else the embedded cluster's login for it: "
@@ -39,7 +40,9 @@ int dispatch(const std::vector<std::string>& args) {
         rest.empty() ? rest : std::vector<std::string>(rest.begin() + 1, rest.end());
     if (!rest.empty() && rest[0] == "writes") return dbcli::bench_writes_command(flags);
     if (!rest.empty() && rest[0] == "latency") return dbcli::bench_latency_command(flags);
-    throw cli::UsageError("bench: the benchmarks are \"bench writes\" and \"bench latency\"");
+    if (!rest.empty() && rest[0] == "history") return dbcli::bench_history_command(flags);
+    throw cli::UsageError(
+        "bench: the benchmarks are \"bench writes\", \"bench latency\" and \"bench history\"");
   }
   throw cli::UsageError("unknown command \"" + command + "\" (relay-db --help)");
 }

@@ -22,6 +22,7 @@ add_executable(db_tests
   scan_summaries_test.cpp
   history_storage_test.cpp
   history_questions_test.cpp
+  bench_history_test.cpp
 )
 target_link_libraries(db_tests PRIVATE relay_test_database relay::db relay::signing
   GTest::gtest_main)

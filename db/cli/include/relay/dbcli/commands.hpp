@@ -15,6 +15,8 @@ int operator_command(const std::vector<std::string>& args);
 int bench_writes_command(const std::vector<std::string>& args);
 int bench_latency_command(const std::vector<std::string>& args);
 int fault_report_command(const std::vector<std::string>& args);
+// relay-db bench history: loads synthetic sensor history and times the named queries over it.
+int bench_history_command(const std::vector<std::string>& args);
 // relay-db retention: creates partitions ahead and drops those past the retention period.
 int retention_command(const std::vector<std::string>& args);
 
