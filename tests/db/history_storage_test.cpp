@@ -446,6 +446,21 @@ TEST(HistoryStorage, RelayDbRetentionRunsMaintenanceAndRefusesBadInput) {
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   }
   EXPECT_EQ(count(conn, "SELECT count(*) FROM laser_scans"), 20);  // nothing was removed
+  {
+    // A table a long query reads: making its partitions for days 4 to 6 ahead needs it alone,
+    // so retention gives up within its lock timeout (exit 1) rather than queueing every writer
+    // behind it, and changes nothing.
+    db::Connection holder = database.connect();
+    holder.exec("BEGIN");
+    holder.exec("LOCK TABLE odometry IN ACCESS SHARE MODE");
+    const testing::ProcessResult blocked = testing::run_process(
+        std::string(RELAY_DB_BINARY) +
+        " retention --keep-days 3 --ahead-days 6 --lock-timeout-ms 300" + db + " 2>&1");
+    EXPECT_EQ(blocked.exit_code, 1) << blocked.output;
+    EXPECT_NE(blocked.output.find("lock timeout"), std::string::npos) << blocked.output;
+    holder.exec("ROLLBACK");
+  }
+  EXPECT_EQ(count(conn, "SELECT count(*) FROM laser_scans"), 20);
   const testing::ProcessResult ok = testing::run_process(
       std::string(RELAY_DB_BINARY) + " retention --keep-days 3 --format csv" + db + " 2>&1");
   EXPECT_EQ(ok.exit_code, 0) << ok.output;

@@ -3,6 +3,7 @@
 #include "relay/cli/cli.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/dsn.hpp"
+#include "relay/db/session_options.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/dbcli/commands.hpp"
 #include "relay/dbcli/table_printer.hpp"
@@ -21,6 +22,9 @@ int retention_command(const std::vector<std::string>& args) {
       "period", po::value<std::string>(),
       "set the partition period for partitions made from now on (e.g. '1 day', '6 hours'; "
       "default as stored, initially 1 day)")(
+      "lock-timeout-ms", po::value<int>()->default_value(10000),
+      "give up when a partition's lock is not granted within this (ms, 1-600000): while "
+      "retention waits for it, the writers of that table wait behind retention")(
       "db", po::value<std::string>(),
       "libpq DSN (default: $RELAY_DB, then the embedded cluster's owner login)")(
       "format", po::value<std::string>()->default_value("table"), "table or csv");
@@ -42,10 +46,23 @@ int retention_command(const std::vector<std::string>& args) {
     throw cli::UsageError("retention: --ahead-days must be 0 to 366 (got " +
                           std::to_string(ahead_days) + ")");
   }
+  const int lock_timeout_ms = vm["lock-timeout-ms"].as<int>();
+  if (lock_timeout_ms < 1 || lock_timeout_ms > 600000) {
+    throw cli::UsageError("retention: --lock-timeout-ms must be 1 to 600000 (got " +
+                          std::to_string(lock_timeout_ms) + ")");
+  }
   const OutputFormat format = parse_output_format(vm["format"].as<std::string>());
   const std::optional<std::string> dsn_flag =
       vm.count("db") ? std::optional(vm["db"].as<std::string>()) : std::nullopt;
-  db::Connection conn(db::resolve_dsn(dsn_flag, db::LoginKind::kOwner));
+  // Run unattended from a timer: a database that went away must end the run, not hang it.
+  // Moving rows out of a default partition may take long, so no statement timeout.
+  db::SessionOptions session;
+  session.connect_timeout = std::chrono::seconds(10);
+  session.statement_timeout = std::chrono::milliseconds(0);
+  session.application_name = "relay-db retention";
+  db::Connection conn(db::resolve_dsn(dsn_flag, db::LoginKind::kOwner), session);
+  conn.exec("SELECT set_config('lock_timeout', $1, false)",
+            db::Params().add(std::to_string(lock_timeout_ms) + "ms"));
   db::Result actions;
   try {
     db::Transaction tx(conn);
