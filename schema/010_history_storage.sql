@@ -12,39 +12,79 @@
 -- to a few dozen bytes, while every value stays exact. Tag 2: raw big-endian int32, for rows a
 -- 16-bit delta cannot hold. The writer packs in C++ (relay/shared/scan_packing.hpp) to the same
 -- bytes; these functions are for psql users, the views and this migration.
+--
+-- PL/pgSQL loops, not set-based SQL: its simple expressions run about twenty times faster here
+-- than a generate_series with a window sum (0.2 ms against 4 ms to unpack a scan).
 CREATE FUNCTION laser_values_pack(p_values integer[]) RETURNS bytea
-LANGUAGE sql IMMUTABLE STRICT PARALLEL SAFE AS $$
-    WITH d AS (
-        SELECT i, x, x::bigint - coalesce(lag(x::bigint) OVER (ORDER BY i), 0) AS delta
-        FROM unnest(p_values) WITH ORDINALITY AS u(x, i)
-    ), z AS (
-        SELECT i, x, CASE WHEN delta >= 0 THEN 2 * delta ELSE -2 * delta - 1 END AS z FROM d
-    )
-    SELECT CASE WHEN coalesce(max(z), 0) < 65536 THEN
-               '\x01'::bytea || decode(
-                   coalesce(string_agg(lpad(to_hex((z >> 8)::integer), 2, '0'), '' ORDER BY i), '') ||
-                   coalesce(string_agg(lpad(to_hex((z & 255)::integer), 2, '0'), '' ORDER BY i), ''),
-                   'hex')
-           ELSE '\x02'::bytea || decode(string_agg(lpad(to_hex(x), 8, '0'), '' ORDER BY i), 'hex')
-           END
-    FROM z
-$$;
+LANGUAGE plpgsql IMMUTABLE STRICT PARALLEL SAFE AS $$
+DECLARE
+    v_hex text[] := ARRAY(SELECT lpad(to_hex(b), 2, '0') FROM generate_series(0, 255) b);
+    v_n integer := coalesce(cardinality(p_values), 0);
+    v_high text[] := array_fill(''::text, ARRAY[v_n]);
+    v_low text[] := array_fill(''::text, ARRAY[v_n]);
+    v_raw text[];
+    v_previous bigint := 0;
+    v_z bigint;
+    v_x integer;
+    v_k integer := 0;
+BEGIN
+    IF array_ndims(p_values) > 1 THEN
+        RAISE EXCEPTION 'laser values must be a one-dimensional array' USING ERRCODE = '2202E';
+    END IF;
+    IF array_position(p_values, NULL) IS NOT NULL THEN
+        RAISE EXCEPTION 'laser values cannot hold NULL elements' USING ERRCODE = '22004';
+    END IF;
+    -- FOREACH, not subscripts: an array given with other bounds ('[0:2]={...}') packs the same.
+    FOREACH v_x IN ARRAY coalesce(p_values, '{}') LOOP
+        v_k := v_k + 1;
+        v_z := v_x::bigint - v_previous;
+        v_z := CASE WHEN v_z >= 0 THEN 2 * v_z ELSE -2 * v_z - 1 END;
+        IF v_z >= 65536 THEN
+            v_raw := ARRAY(SELECT lpad(to_hex(x), 8, '0') FROM unnest(p_values) x);
+            RETURN '\x02'::bytea || decode(array_to_string(v_raw, ''), 'hex');
+        END IF;
+        v_high[v_k] := v_hex[(v_z >> 8) + 1];
+        v_low[v_k] := v_hex[(v_z & 255) + 1];
+        v_previous := v_x;
+    END LOOP;
+    RETURN '\x01'::bytea || decode(array_to_string(v_high, '') || array_to_string(v_low, ''), 'hex');
+END $$;
 
 CREATE FUNCTION laser_values_unpack(p_packed bytea) RETURNS integer[]
-LANGUAGE sql IMMUTABLE STRICT PARALLEL SAFE AS $$
-    SELECT CASE get_byte(p_packed, 0)
-        WHEN 1 THEN (
-            SELECT coalesce(array_agg(v ORDER BY i), '{}')
-            FROM (SELECT i, (sum((z >> 1) # -(z & 1)) OVER (ORDER BY i))::integer AS v
-                  FROM (SELECT i, (get_byte(p_packed, i) << 8)
-                                  | get_byte(p_packed, (octet_length(p_packed) - 1) / 2 + i) AS z
-                        FROM generate_series(1, (octet_length(p_packed) - 1) / 2) AS i) planes) sums)
-        WHEN 2 THEN (
-            SELECT coalesce(array_agg(('x' || encode(substring(p_packed FROM 2 + 4 * i FOR 4), 'hex'))
-                                      ::bit(32)::integer ORDER BY i), '{}')
-            FROM generate_series(0, (octet_length(p_packed) - 1) / 4 - 1) AS i)
-        END
-$$;
+LANGUAGE plpgsql IMMUTABLE STRICT PARALLEL SAFE AS $$
+DECLARE
+    -- Detoasted once here: get_byte on a compressed parameter would decompress it every call.
+    v_bytes bytea := p_packed || '\x'::bytea;
+    v_length integer := octet_length(p_packed);
+    v_n integer;
+    v_values integer[];
+    v_sum bigint := 0;
+    v_z integer;
+    v_at integer;
+BEGIN
+    IF v_length >= 1 AND get_byte(v_bytes, 0) = 1 AND v_length % 2 = 1 THEN
+        v_n := (v_length - 1) / 2;
+        v_values := array_fill(0, ARRAY[v_n]);
+        FOR i IN 1..v_n LOOP
+            v_z := (get_byte(v_bytes, i) << 8) | get_byte(v_bytes, v_n + i);
+            v_sum := v_sum + ((v_z >> 1) # -(v_z & 1));
+            v_values[i] := v_sum;  -- a sum outside int32 is corrupt data: integer out of range
+        END LOOP;
+        RETURN v_values;
+    ELSIF v_length >= 1 AND get_byte(v_bytes, 0) = 2 AND (v_length - 1) % 4 = 0 THEN
+        v_n := (v_length - 1) / 4;
+        v_values := array_fill(0, ARRAY[v_n]);
+        FOR i IN 1..v_n LOOP
+            v_at := 4 * i - 3;
+            -- int4 shifts wrap: the top byte's bit 7 becomes the sign, as packed.
+            v_values[i] := (get_byte(v_bytes, v_at) << 24) | (get_byte(v_bytes, v_at + 1) << 16)
+                           | (get_byte(v_bytes, v_at + 2) << 8) | get_byte(v_bytes, v_at + 3);
+        END LOOP;
+        RETURN v_values;
+    END IF;
+    RAISE EXCEPTION 'not packed laser values (% bytes, tag %)', v_length,
+        CASE WHEN v_length >= 1 THEN get_byte(v_bytes, 0) END USING ERRCODE = '22P03';
+END $$;
 
 -- A packed column is well formed for `points` values: the row checks below use it so that no
 -- writer, fast path or not, can store bytes the views cannot read back.
