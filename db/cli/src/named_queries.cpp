@@ -28,8 +28,10 @@ const std::vector<NamedQuery>& named_queries() {
        "every command issued between --from and --to with its ack and how long the robot took "
        "to receive and execute it",
        "SELECT seq, kind, mode, rule, issued_at, status, reason, "
-       "round(receive_latency_ms::numeric, 3) AS receive_ms, "
-       "round(execute_latency_ms::numeric, 3) AS execute_ms "
+       // Rounded to microseconds in float8: numeric rounding of every row cost as much as the
+       // rest of the query.
+       "round(receive_latency_ms * 1000.0) / 1000.0 AS receive_ms, "
+       "round(execute_latency_ms * 1000.0) / 1000.0 AS execute_ms "
        "FROM command_latency WHERE robot_id = $1::integer AND issued_at >= $2::timestamptz "
        "AND (issued_at < $3::timestamptz OR $3::timestamptz = 'infinity') ORDER BY seq",
        {"robot", "from", "to"}},
