@@ -681,6 +681,20 @@ constexpr const char* kClosestMismatchSql = R"(
            (SELECT count(*) FROM (SELECT * FROM rolled EXCEPT ALL SELECT * FROM direct) b)
 )";
 
+// scans_per_minute_between (014) against a count of the scans themselves.
+constexpr const char* kPerMinuteMismatchSql = R"(
+    WITH direct AS (
+        SELECT date_trunc('minute', host_time) AS minute, count(*) AS scans,
+               sum(points)::bigint AS points, min(host_time) AS first_scan,
+               max(host_time) AS last_scan
+        FROM laser_scan_summaries
+        WHERE robot_id = $1 AND host_time >= $2::timestamptz AND host_time < $3::timestamptz
+        GROUP BY 1),
+    rolled AS (SELECT * FROM scans_per_minute_between($1, $2::timestamptz, $3::timestamptz))
+    SELECT (SELECT count(*) FROM (SELECT * FROM direct EXCEPT ALL SELECT * FROM rolled) a) +
+           (SELECT count(*) FROM (SELECT * FROM rolled EXCEPT ALL SELECT * FROM direct) b)
+)";
+
 // Scans of robot 4 in one second-aligned stretch, written in batches that share seconds, some
 // with no valid return, so the rollup merges rows of one second from several statements.
 void store_batches(db::Connection& conn, int first_seq, int scans, int batch) {
@@ -714,10 +728,18 @@ TEST(ScanSeconds, TheRollupGivesTheAnswersOfTheScansThemselves) {
         << from << " to " << to;
     EXPECT_EQ(count(conn, kClosestMismatchSql, db::Params().add(4).add(from).add(to)), 0)
         << from << " to " << to;
+    EXPECT_EQ(count(conn, kPerMinuteMismatchSql, db::Params().add(4).add(from).add(to)), 0)
+        << from << " to " << to;
   }
   EXPECT_EQ(count(conn, "SELECT sum(scans) FROM laser_scan_seconds WHERE robot_id = 4"), 3600);
   EXPECT_EQ(count(conn, "SELECT sum(scans) FROM scans_per_minute WHERE robot_id = 4"), 3600);
   EXPECT_EQ(count(conn, "SELECT sum(points) FROM scans_per_minute WHERE robot_id = 4"), 3600 * 5);
+  // Over the whole history, the windowed form is the view.
+  EXPECT_EQ(count(conn,
+                  "SELECT count(*) FROM ((SELECT minute, scans, points, first_scan, last_scan "
+                  "FROM scans_per_minute WHERE robot_id = 4) EXCEPT ALL (SELECT * FROM "
+                  "scans_per_minute_between(4, '-infinity', 'infinity'))) d"),
+            0);
 }
 
 // A retried batch (ON CONFLICT DO NOTHING) and rows moved out of the default partition are not

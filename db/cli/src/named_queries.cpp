@@ -20,10 +20,10 @@ const std::vector<NamedQuery>& named_queries() {
        "FROM scan_closest_to($1::integer, $2::timestamptz)",
        {"robot", "at"}},
       {"scans-per-minute",
-       "scans and points recorded per minute",
-       "SELECT minute, scans, points, first_scan, last_scan FROM scans_per_minute "
-       "WHERE robot_id = $1::integer ORDER BY minute",
-       {"robot"}},
+       "scans and points recorded per minute between --from and --to",
+       "SELECT minute, scans, points, first_scan, last_scan "
+       "FROM scans_per_minute_between($1::integer, $2::timestamptz, $3::timestamptz)",
+       {"robot", "from", "to"}},
       {"command-latency",
        "every command issued between --from and --to with its ack and how long the robot took "
        "to receive and execute it",
