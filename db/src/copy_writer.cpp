@@ -35,26 +35,30 @@ void CopyWriter::separator() {
   ++fields_in_row_;
 }
 
-CopyWriter& CopyWriter::field(std::string_view text) {
-  separator();
+void append_copy_text(std::string& out, std::string_view text) {
   for (char c : text) {
     switch (c) {
       case '\\':
-        buffer_ += "\\\\";
+        out += "\\\\";
         break;
       case '\t':
-        buffer_ += "\\t";
+        out += "\\t";
         break;
       case '\n':
-        buffer_ += "\\n";
+        out += "\\n";
         break;
       case '\r':
-        buffer_ += "\\r";
+        out += "\\r";
         break;
       default:
-        buffer_.push_back(c);
+        out.push_back(c);
     }
   }
+}
+
+CopyWriter& CopyWriter::field(std::string_view text) {
+  separator();
+  append_copy_text(buffer_, text);
   return *this;
 }
 

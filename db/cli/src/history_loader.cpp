@@ -81,7 +81,7 @@ std::string float_array(const std::vector<double>& values) {
   return out + "}";
 }
 
-// COPY text rows into a file, escaped exactly as db::CopyWriter escapes them, so that psql reads
+// COPY text rows into a file, escaped by db::CopyWriter's own escaping, so that psql reads
 // the same values the product's text COPY sends.
 class TextFileSink {
  public:
@@ -90,24 +90,7 @@ class TextFileSink {
   }
   TextFileSink& field(std::string_view text) {
     separator();
-    for (char c : text) {
-      switch (c) {
-        case '\\':
-          buffer_ += "\\\\";
-          break;
-        case '\t':
-          buffer_ += "\\t";
-          break;
-        case '\n':
-          buffer_ += "\\n";
-          break;
-        case '\r':
-          buffer_ += "\\r";
-          break;
-        default:
-          buffer_.push_back(c);
-      }
-    }
+    db::append_copy_text(buffer_, text);
     return *this;
   }
   TextFileSink& field(std::int64_t value) {

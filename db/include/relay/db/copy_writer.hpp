@@ -8,6 +8,11 @@
 
 namespace relay::db {
 
+// Appends `text` as one field of COPY's text format: backslash, tab, newline and carriage return
+// escaped. For writers of COPY data elsewhere (a file psql's \copy reads) to send exactly what
+// CopyWriter sends.
+void append_copy_text(std::string& out, std::string_view text);
+
 // Streams rows into `COPY table (columns) FROM STDIN` in text format. The whole COPY is one
 // statement: when a row is malformed (wrong field count, or the server rejects a value) the
 // COPY is aborted and no row of it is stored.
