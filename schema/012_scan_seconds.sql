@@ -117,6 +117,21 @@ END $$;
 REVOKE ALL ON laser_scan_seconds FROM PUBLIC;
 GRANT SELECT ON laser_scan_seconds TO relay_writer, relay_analyst;
 
+-- The scans of [p_from, p_to) in the seconds the window cuts at either end (none when both ends
+-- fall on whole seconds): what the rollup's whole seconds leave to count from the scans. Two
+-- index ranges of at most a second each, so the questions built on it stay cheap.
+CREATE FUNCTION laser_scans_of_cut_seconds(p_robot_id integer, p_from timestamptz,
+                                           p_to timestamptz)
+RETURNS SETOF laser_scan_data
+LANGUAGE sql STABLE AS $$
+    SELECT * FROM laser_scan_data s
+    WHERE s.robot_id = p_robot_id
+      AND ((s.host_time >= p_from
+            AND s.host_time < least(p_to, date_trunc('second', p_from) + interval '1 second')
+            AND date_trunc('second', p_from) < p_from)
+           OR (s.host_time >= greatest(p_from, date_trunc('second', p_to)) AND s.host_time < p_to))
+$$;
+
 -- The same answers (009, 010), read from the rollup.
 CREATE OR REPLACE FUNCTION nearest_obstacle_per_second(p_robot_id integer, p_from timestamptz,
                                                        p_to timestamptz)
@@ -135,13 +150,7 @@ LANGUAGE sql STABLE AS $$
                  min(ARRAY[s.nearest_mm, s.nearest_step, s.nearest_angle_rad])
                      FILTER (WHERE s.nearest_mm IS NOT NULL) AS m,
                  count(*) AS scans
-          FROM laser_scan_data s
-          WHERE s.robot_id = p_robot_id
-            AND ((s.host_time >= p_from
-                  AND s.host_time < least(p_to, date_trunc('second', p_from) + interval '1 second')
-                  AND date_trunc('second', p_from) < p_from)
-                 OR (s.host_time >= greatest(p_from, date_trunc('second', p_to))
-                     AND s.host_time < p_to))
+          FROM laser_scans_of_cut_seconds(p_robot_id, p_from, p_to) s
           GROUP BY 1) g
     WHERE g.m IS NOT NULL
     ORDER BY 1
@@ -191,14 +200,7 @@ LANGUAGE sql STABLE AS $$
                 UNION ALL
                 SELECT date_trunc('minute', s.host_time), 1, s.nearest_mm, s.host_time,
                        s.scan_seq, s.nearest_step, s.nearest_angle_rad
-                FROM laser_scan_data s
-                WHERE s.robot_id = p_robot_id
-                  AND ((s.host_time >= p_from
-                        AND s.host_time < least(p_to, date_trunc('second', p_from)
-                                                      + interval '1 second')
-                        AND date_trunc('second', p_from) < p_from)
-                       OR (s.host_time >= greatest(p_from, date_trunc('second', p_to))
-                           AND s.host_time < p_to))) x
+                FROM laser_scans_of_cut_seconds(p_robot_id, p_from, p_to) s) x
           ORDER BY x.minute, x.mm NULLS LAST, x.at, x.seq) d
     WHERE d.mm IS NOT NULL
     ORDER BY d.minute

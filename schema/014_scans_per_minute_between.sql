@@ -15,13 +15,7 @@ LANGUAGE sql STABLE AS $$
             AND r.second + interval '1 second' <= p_to
           UNION ALL
           SELECT date_trunc('second', s.host_time), 1, s.points, s.host_time, s.host_time
-          FROM laser_scan_data s
-          WHERE s.robot_id = p_robot_id
-            AND ((s.host_time >= p_from
-                  AND s.host_time < least(p_to, date_trunc('second', p_from) + interval '1 second')
-                  AND date_trunc('second', p_from) < p_from)
-                 OR (s.host_time >= greatest(p_from, date_trunc('second', p_to))
-                     AND s.host_time < p_to))) x
+          FROM laser_scans_of_cut_seconds(p_robot_id, p_from, p_to) s) x
     GROUP BY 1
     ORDER BY 1
 $$;
