@@ -5,6 +5,7 @@ add_library(relay_db
   src/params.cpp
   src/connection.cpp
   src/transaction.cpp
+  src/copy_in.cpp
   src/copy_writer.cpp
   src/binary_copy_writer.cpp
   src/staged_copy.cpp

@@ -5,6 +5,8 @@
 #include <bit>
 #include <limits>
 
+#include "copy_in.hpp"
+
 namespace relay::db {
 
 namespace {
@@ -23,14 +25,10 @@ BinaryCopyWriter::BinaryCopyWriter(Connection& conn, const std::string& copy_sql
     throw DbError("binary COPY needs 1.." +
                   std::to_string(std::numeric_limits<std::int16_t>::max()) + " columns");
   }
-  Result r = conn_.exec(copy_sql);
-  if (PQresultStatus(r.get()) != PGRES_COPY_IN) {
-    throw DbError("\"" + copy_sql + "\" did not start COPY FROM STDIN");
-  }
+  const Result r = copy_in::start(conn_, copy_sql);
   if (PQbinaryTuples(r.get()) != 1) {
     // The server expects text: end the COPY it started, storing nothing.
-    PQputCopyEnd(conn_.native(), "not a binary COPY");
-    while (pg_result* extra = PQgetResult(conn_.native())) PQclear(extra);
+    copy_in::abort(conn_, "not a binary COPY");
     throw DbError("\"" + copy_sql + "\" is not a binary COPY (add (FORMAT binary))");
   }
   buffer_.reserve(kFlushBytes + 16384);
@@ -180,9 +178,11 @@ void BinaryCopyWriter::end_row() {
 
 void BinaryCopyWriter::flush() {
   if (buffer_.empty()) return;
-  if (PQputCopyData(conn_.native(), buffer_.data(), static_cast<int>(buffer_.size())) != 1) {
+  try {
+    copy_in::send(conn_, buffer_);
+  } catch (const ConnectionError&) {
     active_ = false;
-    throw ConnectionError("sending COPY data: " + one_line(PQerrorMessage(conn_.native())));
+    throw;
   }
   buffer_.clear();
 }
@@ -193,24 +193,14 @@ std::int64_t BinaryCopyWriter::finish() {
   put16(0xFFFF);  // the trailer: a field count of -1
   flush();
   active_ = false;
-  if (PQputCopyEnd(conn_.native(), nullptr) != 1) {
-    throw ConnectionError("ending COPY: " + one_line(PQerrorMessage(conn_.native())));
-  }
-  Result result(PQgetResult(conn_.native()));
-  // Drain so the connection is ready for the next command.
-  while (pg_result* extra = PQgetResult(conn_.native())) PQclear(extra);
-  if (PQresultStatus(result.get()) != PGRES_COMMAND_OK) {
-    throw_result_error(result.get(), "COPY failed", conn_.ok());
-  }
-  return result.affected_rows();
+  return copy_in::end(conn_);
 }
 
 void BinaryCopyWriter::abort(const std::string& reason) {
   if (!active_) return;
   active_ = false;
   buffer_.clear();
-  PQputCopyEnd(conn_.native(), reason.c_str());
-  while (pg_result* r = PQgetResult(conn_.native())) PQclear(r);
+  copy_in::abort(conn_, reason);
 }
 
 }  // namespace relay::db

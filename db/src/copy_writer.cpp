@@ -5,6 +5,8 @@
 #include <array>
 #include <charconv>
 
+#include "copy_in.hpp"
+
 namespace relay::db {
 
 namespace {
@@ -13,10 +15,7 @@ constexpr std::size_t kFlushBytes = 256 * 1024;
 
 CopyWriter::CopyWriter(Connection& conn, const std::string& copy_sql, int columns)
     : conn_(conn), columns_(columns) {
-  Result r = conn_.exec(copy_sql);
-  if (PQresultStatus(r.get()) != PGRES_COPY_IN) {
-    throw DbError("\"" + copy_sql + "\" did not start COPY FROM STDIN");
-  }
+  copy_in::start(conn_, copy_sql);
   buffer_.reserve(kFlushBytes + 4096);
 }
 
@@ -100,9 +99,11 @@ void CopyWriter::end_row() {
 
 void CopyWriter::flush(bool force) {
   if (buffer_.empty() && !force) return;
-  if (PQputCopyData(conn_.native(), buffer_.data(), static_cast<int>(buffer_.size())) != 1) {
+  try {
+    copy_in::send(conn_, buffer_);
+  } catch (const ConnectionError&) {
     active_ = false;
-    throw ConnectionError("sending COPY data: " + one_line(PQerrorMessage(conn_.native())));
+    throw;
   }
   buffer_.clear();
 }
@@ -112,24 +113,14 @@ std::int64_t CopyWriter::finish() {
   if (fields_in_row_ != 0) end_row();
   flush(false);
   active_ = false;
-  if (PQputCopyEnd(conn_.native(), nullptr) != 1) {
-    throw ConnectionError("ending COPY: " + one_line(PQerrorMessage(conn_.native())));
-  }
-  Result result(PQgetResult(conn_.native()));
-  // Drain so the connection is ready for the next command.
-  while (pg_result* extra = PQgetResult(conn_.native())) PQclear(extra);
-  if (PQresultStatus(result.get()) != PGRES_COMMAND_OK) {
-    throw_result_error(result.get(), "COPY failed", conn_.ok());
-  }
-  return result.affected_rows();
+  return copy_in::end(conn_);
 }
 
 void CopyWriter::abort(const std::string& reason) {
   if (!active_) return;
   active_ = false;
   buffer_.clear();
-  PQputCopyEnd(conn_.native(), reason.c_str());
-  while (pg_result* r = PQgetResult(conn_.native())) PQclear(r);
+  copy_in::abort(conn_, reason);
 }
 
 }  // namespace relay::db
