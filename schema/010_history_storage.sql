@@ -10,7 +10,7 @@
 -- Compact values. Tag 1: zigzag deltas split into a high-byte plane and a low-byte plane. Real
 -- scans change little from step to step, so the high plane is nearly all zero and lz4 reduces it
 -- to a few dozen bytes, while every value stays exact. Tag 2: raw big-endian int32, for rows a
--- 16-bit delta cannot hold. The writer packs in C++ (relay/shared/scan_packing.hpp) to the same
+-- 16-bit delta cannot hold. The writer packs in C++ (relay/scan_packing.hpp) to the same
 -- bytes; these functions are for psql users, the views and this migration.
 --
 -- PL/pgSQL loops, not set-based SQL: its simple expressions run about twenty times faster here

@@ -2,7 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::host {
 

@@ -7,7 +7,7 @@
 #include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/lower/number_text.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::lower {
 

@@ -8,7 +8,7 @@
 
 #include "relay/lower/checked_time.hpp"
 #include "relay/lower/number_text.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::lower {
 

@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "canvas.hpp"
-#include "relay/shared/summary_stats.hpp"
+#include "relay/summary_stats.hpp"
 
 namespace relay::report {
 

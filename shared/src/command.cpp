@@ -1,4 +1,4 @@
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 #include <limits>
 

@@ -1,4 +1,4 @@
-#include "relay/shared/movement_mode.hpp"
+#include "relay/movement_mode.hpp"
 
 namespace relay {
 

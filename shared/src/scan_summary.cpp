@@ -1,4 +1,4 @@
-#include "relay/shared/scan_summary.hpp"
+#include "relay/scan_summary.hpp"
 
 #include <cstddef>
 

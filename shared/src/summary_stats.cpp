@@ -1,4 +1,4 @@
-#include "relay/shared/summary_stats.hpp"
+#include "relay/summary_stats.hpp"
 
 #include <algorithm>
 #include <cmath>

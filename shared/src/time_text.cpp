@@ -1,4 +1,4 @@
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 #include <cstdio>
 #include <ctime>

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "relay/db/binary_copy_writer.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 
 namespace relay {

@@ -20,8 +20,8 @@
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/error.hpp"
 #include "relay/db/migrator.hpp"
-#include "relay/shared/scan_packing.hpp"
-#include "relay/shared/scan_summary.hpp"
+#include "relay/scan_packing.hpp"
+#include "relay/scan_summary.hpp"
 #include "test_database.hpp"
 
 namespace relay {

@@ -6,7 +6,7 @@
 #include "relay/db/command_issue.hpp"
 #include "relay/db/pipeline.hpp"
 #include "relay/db/transaction.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::e2e {
 

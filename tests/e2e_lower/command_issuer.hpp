@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "relay/db/connection.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 #include "relay/signing/command_signature.hpp"
 
 namespace relay::e2e {

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "relay/db/transaction.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::e2e {
 

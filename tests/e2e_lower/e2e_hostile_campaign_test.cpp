@@ -19,7 +19,7 @@
 #include "hostile_support.hpp"
 #include "lower_rig.hpp"
 #include "relay/db/transaction.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 
 namespace relay::e2e {

@@ -20,7 +20,7 @@
 #include "process.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/mecanum/mecanum_kinematics.hpp"
-#include "relay/shared/movement_mode.hpp"
+#include "relay/movement_mode.hpp"
 #include "test_database.hpp"
 
 namespace relay::e2e {

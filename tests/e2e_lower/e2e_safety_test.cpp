@@ -17,7 +17,7 @@
 #include "lower_rig.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/mecanum/mecanum_kinematics.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 
 namespace relay::e2e {

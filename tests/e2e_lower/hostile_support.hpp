@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "relay/db/connection.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 #include "relay/signing/key_files.hpp"
 
 namespace relay::e2e {

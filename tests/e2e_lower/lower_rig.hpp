@@ -13,7 +13,7 @@
 #include "command_issuer.hpp"
 #include "relay/cli/child_process.hpp"
 #include "relay/db/connection.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 #include "relay/signing/key_files.hpp"
 #include "target_frames.hpp"
 

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 #include "test_login.hpp"
 

@@ -7,7 +7,7 @@
 
 #include "relay/cli/cli.hpp"
 #include "relay/db/migrator.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "relay/signing/key_files.hpp"
 #include "test_database.hpp"
 

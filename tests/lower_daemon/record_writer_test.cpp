@@ -6,7 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "relay/db/migrator.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 
 namespace relay::lower {

@@ -10,7 +10,7 @@
 #include "relay/db/connection.hpp"
 #include "relay/outbox/outbox.hpp"
 #include "relay/outbox/records.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 #include "test_database.hpp"
 #include "test_login.hpp"
 

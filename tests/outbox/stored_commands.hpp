@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "relay/db/connection.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::testing {
 

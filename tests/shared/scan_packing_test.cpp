@@ -1,4 +1,4 @@
-#include "relay/shared/scan_packing.hpp"
+#include "relay/scan_packing.hpp"
 
 #include <gtest/gtest.h>
 

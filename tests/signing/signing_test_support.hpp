@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::signing::test {
 

@@ -18,7 +18,7 @@
 #include "relay/dbcli/latency_probe.hpp"
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
-#include "relay/shared/summary_stats.hpp"
+#include "relay/summary_stats.hpp"
 
 namespace relay::dbcli {
 

@@ -22,7 +22,7 @@
 #include "relay/db/migrator.hpp"
 #include "relay/dbcli/commands.hpp"
 #include "relay/dbcli/named_queries.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::dbcli {
 

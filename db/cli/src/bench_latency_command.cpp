@@ -39,7 +39,7 @@
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
 #include "relay/report/histogram.hpp"
-#include "relay/shared/summary_stats.hpp"
+#include "relay/summary_stats.hpp"
 #include "relay/signing/key_files.hpp"
 
 namespace relay::dbcli {

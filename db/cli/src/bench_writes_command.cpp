@@ -21,7 +21,7 @@
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/dbcli/write_methods.hpp"
 #include "relay/report/bar_chart.hpp"
-#include "relay/shared/summary_stats.hpp"
+#include "relay/summary_stats.hpp"
 
 namespace relay::dbcli {
 

@@ -9,7 +9,7 @@
 
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::dbcli::history {
 

@@ -7,7 +7,7 @@
 #include <limits>
 #include <numbers>
 
-#include "relay/shared/scan_packing.hpp"
+#include "relay/scan_packing.hpp"
 #include "relay/sim_world/world.hpp"
 
 namespace relay::dbcli::history {

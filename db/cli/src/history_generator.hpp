@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "relay/shared/command.hpp"
-#include "relay/shared/scan_summary.hpp"
+#include "relay/command.hpp"
+#include "relay/scan_summary.hpp"
 
 namespace relay::dbcli::history {
 

@@ -17,7 +17,7 @@
 #include "relay/db/binary_copy_writer.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/transaction.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::dbcli::history {
 

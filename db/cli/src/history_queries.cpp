@@ -7,8 +7,8 @@
 #include <fstream>
 
 #include "relay/dbcli/named_queries.hpp"
-#include "relay/shared/summary_stats.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/summary_stats.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::dbcli::history {
 

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "relay/shared/time_text.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::dbcli {
 

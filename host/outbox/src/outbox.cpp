@@ -9,9 +9,9 @@
 #include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/outbox/command_issuer.hpp"
-#include "relay/shared/scan_packing.hpp"
-#include "relay/shared/scan_summary.hpp"
-#include "relay/shared/time_text.hpp"
+#include "relay/scan_packing.hpp"
+#include "relay/scan_summary.hpp"
+#include "relay/time_text.hpp"
 
 namespace relay::outbox {
 

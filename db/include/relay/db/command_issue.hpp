@@ -5,7 +5,7 @@
 
 #include "relay/db/connection.hpp"
 #include "relay/db/params.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::db {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <variant>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::lower {
 

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::lower {
 

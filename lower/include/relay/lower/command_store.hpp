@@ -10,7 +10,7 @@
 #include "relay/lower/ack_item.hpp"
 #include "relay/lower/fetched_row.hpp"
 #include "relay/lower/seq_ranges.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::lower {
 

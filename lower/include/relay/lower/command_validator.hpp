@@ -10,7 +10,7 @@
 
 #include "relay/lower/signing_policy.hpp"
 #include "relay/mecanum/mecanum_kinematics.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::lower {
 

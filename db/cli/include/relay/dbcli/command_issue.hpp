@@ -5,7 +5,7 @@
 
 #include "relay/db/command_issue.hpp"
 #include "relay/db/connection.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 #include "relay/signing/command_signature.hpp"
 
 namespace relay::dbcli {

@@ -4,7 +4,7 @@
 #include <optional>
 #include <string>
 
-#include "relay/shared/movement_mode.hpp"
+#include "relay/movement_mode.hpp"
 
 namespace relay::decision {
 

@@ -9,7 +9,7 @@
 
 #include "relay/decision/decision.hpp"
 #include "relay/perception/target_observation.hpp"
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::fusion {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::outbox {
 

@@ -5,8 +5,8 @@
 #include <optional>
 
 #include "relay/mecanum/mecanum_params.hpp"
-#include "relay/shared/command.hpp"
-#include "relay/shared/movement_mode.hpp"
+#include "relay/command.hpp"
+#include "relay/movement_mode.hpp"
 
 namespace relay::mecanum {
 

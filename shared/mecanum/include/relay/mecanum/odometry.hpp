@@ -1,6 +1,6 @@
 #pragma once
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::mecanum {
 

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay::signing {
 

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 #include "relay/sim_world/geometry.hpp"
 #include "relay/sim_world/scenario.hpp"
 

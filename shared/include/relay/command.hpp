@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "relay/shared/movement_mode.hpp"
+#include "relay/movement_mode.hpp"
 
 namespace relay {
 

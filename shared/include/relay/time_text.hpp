@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "relay/shared/command.hpp"
+#include "relay/command.hpp"
 
 namespace relay {
 
