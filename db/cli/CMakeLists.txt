@@ -1,7 +1,7 @@
 # relay-db: migrations, logins, operator commands, named history queries, the write benchmark
 # and the latency benchmark (which runs relay-lower and relay-sim-drive as processes, never links
 # them).
-add_library(relay_db_cli
+add_library(relay_dbcli
   src/table_printer.cpp
   src/named_queries.cpp
   src/scan_rows.cpp
@@ -28,12 +28,12 @@ add_library(relay_db_cli
   src/history_figures.cpp
   src/retention_command.cpp
 )
-add_library(relay::db_cli ALIAS relay_db_cli)
-target_include_directories(relay_db_cli PUBLIC
+add_library(relay::dbcli ALIAS relay_dbcli)
+target_include_directories(relay_dbcli PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(relay_db_cli PUBLIC relay::db relay::cli relay::signing
+target_link_libraries(relay_dbcli PUBLIC relay::db relay::cli relay::signing
   PRIVATE relay::report relay::sim_world spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(relay-db relay_db_main.cpp)
-target_link_libraries(relay-db PRIVATE relay::db_cli relay::cli)
+target_link_libraries(relay-db PRIVATE relay::dbcli relay::cli)
 install(TARGETS relay-db RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -32,7 +32,7 @@ target_compile_definitions(db_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay
 # The latency benchmark's frame-log reading and matching, without processes or a database.
 add_executable(dbcli_frame_log_test can_frame_log_test.cpp fault_figures_test.cpp
   terminal_text_test.cpp)
-target_link_libraries(dbcli_frame_log_test PRIVATE relay::db_cli GTest::gtest_main)
+target_link_libraries(dbcli_frame_log_test PRIVATE relay::dbcli GTest::gtest_main)
 gtest_discover_tests(dbcli_frame_log_test TEST_PREFIX "dbcli." DISCOVERY_TIMEOUT 30)
 add_dependencies(db_tests relay-db)
 gtest_discover_tests(db_tests TEST_PREFIX "db." DISCOVERY_TIMEOUT 30 PROPERTIES LABELS db)
