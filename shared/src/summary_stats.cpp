@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace relay {
@@ -13,6 +14,12 @@ double percentile_of_sorted(const std::vector<double>& sorted, double p) {
   const double frac = rank - static_cast<double>(lower);
   if (lower + 1 >= sorted.size()) return sorted.back();
   return sorted[lower] + (sorted[lower + 1] - sorted[lower]) * frac;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values.begin(), values.end());
+  return percentile_of_sorted(values, p);
 }
 
 SummaryStats summarize(std::vector<double> values) {

@@ -19,7 +19,9 @@ struct SummaryStats {
 };
 
 SummaryStats summarize(std::vector<double> values);
-// Linear interpolation between closest ranks; `sorted` ascending, p in [0, 1].
+// Linear interpolation between closest ranks; `sorted` ascending, p in [0, 1]; 0 when empty.
 double percentile_of_sorted(const std::vector<double>& sorted, double p);
+// The same of an unsorted sample; NaN when empty, so that "no samples" cannot read as 0 ms.
+double percentile(std::vector<double> values, double p);
 
 }  // namespace relay
