@@ -1,15 +1,22 @@
+# Helpers every test folder may use: run_until for io_context loops.
+add_library(relay_test_support INTERFACE)
+target_include_directories(relay_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(relay_test_support INTERFACE Boost::headers)
+
 # An in-memory CAN bus with two CanTransport ends, for the drive-layer and robot-simulator tests.
 add_library(relay_test_loopback INTERFACE)
-target_include_directories(relay_test_loopback INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(relay_test_loopback INTERFACE relay::can Boost::headers)
+target_link_libraries(relay_test_loopback INTERFACE relay_test_support relay::can)
 
 add_subdirectory(shared)
+add_subdirectory(cli)
+add_subdirectory(mecanum)
 add_subdirectory(db)
 add_subdirectory(signing)
 add_subdirectory(can)
 add_subdirectory(vm)
+add_subdirectory(canopen)
+add_subdirectory(sim_drive)
 add_subdirectory(lower)
-add_subdirectory(lower_daemon)
 add_subdirectory(outbox)
 add_subdirectory(host)
 add_subdirectory(perception)

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "relay/can/slcan_codec.hpp"
+#include "run_until.hpp"
 
 namespace relay::can {
 namespace {
@@ -129,13 +130,7 @@ class SlcanTransportTest : public ::testing::Test {
   // Runs the io_context until the condition holds; the limit only stops a broken test hanging.
   template <typename Condition>
   bool run_until(Condition condition) {
-    const auto limit = std::chrono::steady_clock::now() + 10s;
-    while (!condition() && std::chrono::steady_clock::now() < limit) {
-      io_.restart();
-      // run_for returns at once when there is no work (the peer thread is what we wait for).
-      if (io_.run_for(5ms) == 0) std::this_thread::sleep_for(1ms);
-    }
-    return condition();
+    return relay::test::run_until(io_, condition);
   }
 
   void open(SlcanTransport& transport) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "relay/can/socketcan_transport.hpp"
+#include "run_until.hpp"
 
 namespace relay::can {
 namespace {
@@ -44,12 +45,7 @@ class SocketCanVcanTest : public ::testing::Test {
 
   template <typename Condition>
   bool run_until(Condition condition) {
-    const auto limit = std::chrono::steady_clock::now() + 10s;
-    while (!condition() && std::chrono::steady_clock::now() < limit) {
-      io_.restart();
-      io_.run_for(5ms);
-    }
-    return condition();
+    return relay::test::run_until(io_, condition);
   }
 
   void open(SocketCanTransport& transport, std::vector<CanFrame>& received) {

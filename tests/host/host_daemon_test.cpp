@@ -7,20 +7,14 @@
 
 #include "relay/sim_laser/laser_simulator.hpp"
 #include "relay/sim_world/world.hpp"
+#include "run_until.hpp"
 #include "test_database.hpp"
 #include "test_login.hpp"
 
 namespace relay::host {
 namespace {
 
-bool run_until(boost::asio::io_context& io, const std::function<bool()>& done) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    io.run_for(std::chrono::milliseconds(10));
-  }
-  return true;
-}
+using relay::test::run_until;
 
 TEST(HostDaemon, ScansAndDecisionsReachTheDatabaseAndARestartStartsARunAfterTheLast) {
   testing::TestDatabase database;

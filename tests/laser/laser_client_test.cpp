@@ -16,6 +16,7 @@
 #include "relay/laser/scip_codec.hpp"
 #include "relay/sim_laser/laser_simulator.hpp"
 #include "relay/sim_world/world.hpp"
+#include "run_until.hpp"
 
 namespace relay::laser {
 namespace {
@@ -35,15 +36,7 @@ Scenario wall_one_metre_ahead() {
 
 // Runs the io_context until `done` holds or a generous safety limit passes; the limit only keeps
 // a broken build from hanging, it is not what the tests measure.
-bool run_until(boost::asio::io_context& io, const std::function<bool()>& done) {
-  const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > limit) return false;
-    if (io.stopped()) io.restart();
-    io.run_for(std::chrono::milliseconds(5));
-  }
-  return true;
-}
+using relay::test::run_until;
 
 void drain(boost::asio::io_context& io) {
   for (int i = 0; i < 20; ++i) {

@@ -26,26 +26,15 @@
 #include "relay/sim_robot/robot_simulator.hpp"
 #include "relay/sim_robot/run_summary.hpp"
 #include "relay/sim_robot/scan_plot.hpp"
+#include "run_until.hpp"
 
 namespace relay::sim_robot {
 namespace {
 
 using namespace std::chrono_literals;
 
-bool run_until(boost::asio::io_context& io, const std::function<bool()>& done,
-               std::chrono::milliseconds limit = 3000ms) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    io.run_for(5ms);
-  }
-  return true;
-}
-
-void run_for(boost::asio::io_context& io, std::chrono::milliseconds duration) {
-  const auto until = std::chrono::steady_clock::now() + duration;
-  while (std::chrono::steady_clock::now() < until) io.run_for(5ms);
-}
+using relay::test::run_for;
+using relay::test::run_until;
 
 relay::canopen::DriveConfig fast_drive_config() {
   relay::canopen::DriveConfig config;

@@ -7,8 +7,9 @@
 
 #include "relay/cli/cli.hpp"
 #include "relay/db/migrator.hpp"
-#include "relay/time_text.hpp"
 #include "relay/signing/key_files.hpp"
+#include "relay/time_text.hpp"
+#include "run_until.hpp"
 #include "test_database.hpp"
 
 namespace relay::lower {
@@ -36,16 +37,7 @@ class RecordingOutput final : public MotionOutput {
 
 // Runs the loop until `done` holds; fails the test after `limit` (a safety net, not a timing
 // requirement: every condition here is reached in well under a second on a quiet machine).
-bool run_until(boost::asio::io_context& io, const std::function<bool()>& done,
-               std::chrono::seconds limit = std::chrono::seconds(20)) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    io.run_for(std::chrono::milliseconds(10));
-    if (io.stopped()) io.restart();
-  }
-  return true;
-}
+using relay::test::run_until;
 
 void insert_command(db::Connection& conn, int robot, std::int64_t seq, const std::string& mode,
                     double speed, int ttl_ms = 2000) {

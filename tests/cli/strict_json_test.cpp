@@ -4,13 +4,13 @@
 #include "relay/cli/strict_json.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "relay/cli/input_file.hpp"
 #include "relay/cli/json_config.hpp"
-#include "test_database.hpp"
 
 namespace relay::cli {
 namespace {
@@ -89,7 +89,7 @@ TEST(JsonConfig, IntegersOutOfRangeOrWithAFractionNameTheKey) {
 }
 
 TEST(InputFile, ADirectoryOrAMissingFileIsOneLineNamingIt) {
-  const auto dir = std::filesystem::temp_directory_path() / ("input_" + testing::unique_suffix());
+  const auto dir = std::filesystem::temp_directory_path() / ("input_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   try {
     read_input_file(dir, "config");

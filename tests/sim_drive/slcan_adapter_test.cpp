@@ -22,7 +22,7 @@
 #include "relay/canopen/sdo.hpp"
 #include "relay/sim_drive/drive_simulator.hpp"
 #include "relay/sim_drive/slcan_pty_bridge.hpp"
-#include "test_support.hpp"
+#include "run_until.hpp"
 
 namespace relay::sim_drive {
 namespace {

@@ -15,7 +15,7 @@
 #include "relay/canopen/cob_id.hpp"
 #include "relay/canopen/sdo.hpp"
 #include "relay/sim_drive/drive_simulator.hpp"
-#include "test_support.hpp"
+#include "run_until.hpp"
 
 namespace relay::canopen {
 namespace {
