@@ -4,16 +4,15 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "canvas.hpp"
+#include "relay/report/plot_canvas.hpp"
 
 namespace relay::report {
 
-using namespace detail;
+using namespace palette;
 
 void write_bar_chart(const std::filesystem::path& png, const std::vector<Bar>& bars,
                      const BarChartOptions& options) {
-  cv::Mat image(options.height_px, options.width_px, CV_8UC3, kBackground);
-  put_text(image, options.title, {20, 30}, 0.7, kInk, 2);
+  cv::Mat image = titled_chart(options.width_px, options.height_px, options.title);
   int label_w = 0;
   for (const Bar& b : bars) label_w = std::max(label_w, text_width(b.label));
   const int left = 30 + label_w;
@@ -68,7 +67,7 @@ void write_bar_chart(const std::filesystem::path& png, const std::vector<Bar>& b
     }
     put_text(image, format_value(b.value), {label_x, y + thick / 2 + 5}, 0.45);
   }
-  save_png(image, png.string());
+  save_png(image, png, "");
 }
 
 }  // namespace relay::report

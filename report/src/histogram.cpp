@@ -4,17 +4,16 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "canvas.hpp"
+#include "relay/report/plot_canvas.hpp"
 #include "relay/summary_stats.hpp"
 
 namespace relay::report {
 
-using namespace detail;
+using namespace palette;
 
 void write_histogram(const std::filesystem::path& png, const std::vector<double>& values,
                      const HistogramOptions& options) {
-  cv::Mat image(options.height_px, options.width_px, CV_8UC3, kBackground);
-  put_text(image, options.title, {20, 30}, 0.7, kInk, 2);
+  cv::Mat image = titled_chart(options.width_px, options.height_px, options.title);
   const int left = 60, right = options.width_px - 30, top = 60, bottom = options.height_px - 60;
   std::vector<double> sorted = values;
   std::sort(sorted.begin(), sorted.end());
@@ -51,7 +50,7 @@ void write_histogram(const std::filesystem::path& png, const std::vector<double>
   }
   put_text(image, options.value_label + "   n=" + std::to_string(values.size()),
            {left, bottom + 42}, 0.5);
-  save_png(image, png.string());
+  save_png(image, png, "");
 }
 
 }  // namespace relay::report

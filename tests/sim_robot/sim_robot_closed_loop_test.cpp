@@ -184,13 +184,12 @@ TEST_F(ClosedLoopTest, DrivesThroughTheCorridorWithoutComingCloserThanTheSafetyD
   write_path_png(scenario, run.trajectory, path_png);
   ASSERT_EQ(run.last_scan.size(), relay::sim_world::LaserGeometry::kBeams);
   write_scan_png(run.last_scan, scenario.robot, scenario.laser, scan_png);
-  for (const auto& file : {path_png, scan_png}) {
-    const testing::PngFacts facts = testing::inspect_png(file);
-    EXPECT_GE(facts.width, 200) << file;
-    EXPECT_GE(facts.height, 100) << file;
-    EXPECT_GT(facts.drawn_fraction, 0.01) << file << " is (nearly) blank";
-    EXPECT_GE(facts.colours, 4u) << file << " lacks the distinct layers";
-  }
+  // The path where the run went, ending at its final pose, the obstacles where they are; the
+  // scan's returns where its ranges put them.
+  EXPECT_GT(testing::expect_path_plot_shows(path_png, scenario, run.trajectory), 50)
+      << "too few path positions clear of the markers to look at";
+  EXPECT_GT(testing::expect_scan_plot_shows(scan_png, run.last_scan, scenario.laser), 100)
+      << "too few returns in view to look at";
 }
 
 }  // namespace

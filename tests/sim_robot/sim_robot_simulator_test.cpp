@@ -15,6 +15,7 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -168,6 +169,55 @@ TEST(Plots, RefuseWhatCannotBeDrawn) {
                std::runtime_error);
 }
 
+class PlotPixels : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        std::filesystem::temp_directory_path() / ("sim_robot_plots_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(PlotPixels, ThePathRunsWhereTheRobotDroveAndEndsAtItsFinalPose) {
+  auto scenario = open_floor();
+  scenario.circles.push_back({{1.5, 1.2}, 0.2, {}});
+  scenario.boxes.push_back({{1.0, -1.2, 0.3}, 0.6, 0.4, {}});
+  relay::sim_world::World world(scenario);
+  Trajectory trajectory;
+  trajectory.record(world);
+  for (int i = 0; i < 40; ++i) {
+    world.step(0.1, {0.5, 0.1, 0.0});  // 2 m ahead, 0.4 m to the left
+    trajectory.record(world);
+  }
+  const auto png = dir_ / "path.png";
+  write_path_png(scenario, trajectory, png);
+  EXPECT_GT(testing::expect_path_plot_shows(png, scenario, trajectory), 10);
+  // Nothing is drawn where the robot never went and no obstacle stands.
+  const cv::Mat image = testing::read_png(png);
+  const PathPlotLayout layout = path_plot_layout(scenario, trajectory);
+  EXPECT_TRUE(
+      testing::colour_near(image, layout.axes(2.5, -1.5), relay::report::palette::kBackground, 0));
+  EXPECT_FALSE(testing::colour_near(image, layout.axes(2.5, -1.5), kPathColour, 3));
+}
+
+TEST_F(PlotPixels, ScanPointsFallWhereTheRangesSayAndErrorCodesAreNotDrawn) {
+  const auto scenario = open_floor();
+  std::vector<std::uint32_t> ranges(relay::sim_world::LaserGeometry::kBeams, 1500);
+  for (std::size_t i = 400; i <= 600; ++i) ranges[i] = 1;  // below the minimum: an error code
+  for (std::size_t i = 700; i <= 800; ++i) ranges[i] = 2500 + static_cast<std::uint32_t>(i);
+  const auto png = dir_ / "scan.png";
+  write_scan_png(ranges, scenario.robot, scenario.laser, png);
+  EXPECT_GT(testing::expect_scan_plot_shows(png, ranges, scenario.laser), 800);
+  // Where step 500 would have put a return at 1500 mm, there is none.
+  const double a = relay::sim_world::LaserGeometry::angle_rad(500) + scenario.laser.mount.yaw_rad;
+  const auto sensor = scenario.laser.mount.position();
+  const cv::Point missing =
+      scan_plot_axes()(sensor.x + 1.5 * std::cos(a), sensor.y + 1.5 * std::sin(a));
+  EXPECT_FALSE(testing::colour_near(testing::read_png(png), missing, kReturnColour, 3));
+}
+
 // ---- The executable ----
 
 struct Outcome {
@@ -253,11 +303,21 @@ TEST_F(RelaySimRobotCli, ARunWritesItsPlotsAndSummary) {
           scan_png.string() + " --summary-json " + summary.string() + " --log-level warn");
   ASSERT_EQ(o.exit_code, 0) << o.err;
   EXPECT_NE(o.out.find("min clearance"), std::string::npos) << o.out;
-  for (const auto& file : {path_png, scan_png}) {
-    const testing::PngFacts facts = testing::inspect_png(file);
-    EXPECT_GE(facts.width, 200) << file;
-    EXPECT_GT(facts.drawn_fraction, 0.01) << file;
-  }
+  // Nobody commands the drives: the path plot is the scenario's with the robot at its start (the
+  // end marker there), the scan plot shows the laser on the platform and its returns.
+  const auto scenario = relay::sim_world::load_scenario(corridor());
+  relay::sim_world::World world(scenario);
+  Trajectory at_start;
+  at_start.record(world);
+  testing::expect_path_plot_shows(path_png, scenario, at_start);
+  const cv::Mat scan = testing::read_png(scan_png);
+  ASSERT_FALSE(scan.empty());
+  EXPECT_EQ(scan.cols, ScanPlotOptions{}.size_px);
+  const auto sensor = scenario.laser.mount.position();
+  EXPECT_TRUE(testing::colour_near(scan, scan_plot_axes()(sensor.x, sensor.y), kPlatformColour));
+  cv::Mat returns;
+  cv::inRange(scan, kReturnColour, kReturnColour, returns);
+  EXPECT_GT(cv::countNonZero(returns), 100) << "the scan plot shows (almost) no returns";
   const auto json = nlohmann::json::parse(slurp(summary));
   EXPECT_EQ(json.at("scenario"), "corridor");
   EXPECT_EQ(json.at("collisions"), 0);
