@@ -56,6 +56,7 @@ add_subdirectory(report)
 add_subdirectory(db/cli)
 add_subdirectory(lower)
 add_subdirectory(host)
+add_subdirectory(bench)
 add_subdirectory(sim)
 
 include(CTest)

@@ -18,6 +18,6 @@ target_link_libraries(relay_host PUBLIC relay::outbox relay::laser relay::decisi
   relay::perception relay::cli PRIVATE spdlog::spdlog)
 
 add_executable(relay-host relay_host_main.cpp)
-target_link_libraries(relay-host PRIVATE relay::host relay::perception relay::signing relay::cli
-  spdlog::spdlog)
+target_link_libraries(relay-host PRIVATE relay::host relay::bench_perception relay::signing
+  relay::cli spdlog::spdlog)
 install(TARGETS relay-host RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

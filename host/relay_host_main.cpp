@@ -1,5 +1,6 @@
 // relay-host: the host computer. Laser scans and camera frames in; command rows and sensor rows
 // out, through the outbox, into PostgreSQL.
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/io_context.hpp>
@@ -12,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "relay/bench/perception_bench.hpp"
 #include "relay/cli/cli.hpp"
 #include "relay/cli/input_file.hpp"
 #include "relay/cli/shutdown_trigger.hpp"
@@ -21,7 +23,6 @@
 #include "relay/host/host_config.hpp"
 #include "relay/host/host_daemon.hpp"
 #include "relay/outbox/host_run.hpp"
-#include "relay/perception/perception_bench.hpp"
 #include "relay/signing/key_files.hpp"
 
 namespace {
@@ -258,6 +259,30 @@ int run_daemon(const std::vector<std::string>& args) {
   return cli::kExitOk;
 }
 
+// glibc hands freed memory back to the kernel (heap trimming, and munmap of every block above the
+// mmap threshold), and on these virtual machines faulting it in again costs more than the work: a
+// reference run spent 7.5 s instead of 0.4 s in the kernel until it stopped returning memory. A
+// process-wide setting, so it is this executable's to make, once before the benchmark starts:
+// every method runs under the same one, and the benchmark prints it and writes it to every CSV.
+std::string apply_malloc_mode(const std::string& mode) {
+  if (mode == "default") return "glibc default (trim and mmap thresholds dynamic)";
+  // 32 MiB is glibc's ceiling for M_MMAP_THRESHOLD on 64-bit; frames and pyramids stay below it.
+  constexpr int kMmapThreshold = 32 * 1024 * 1024;
+  constexpr int kTrimThreshold = 1024 * 1024 * 1024;
+  if (mallopt(M_MMAP_THRESHOLD, kMmapThreshold) != 1 ||
+      mallopt(M_TRIM_THRESHOLD, kTrimThreshold) != 1) {
+    throw std::runtime_error("mallopt refused the thresholds");
+  }
+  return "keep: mallopt M_MMAP_THRESHOLD=32MiB M_TRIM_THRESHOLD=1GiB";
+}
+
+int bench_perception(const std::vector<std::string>& args) {
+  const std::optional<bench::PerceptionBenchOptions> options =
+      bench::parse_perception_bench_options(args);
+  if (!options) return cli::kExitOk;
+  return bench::run_perception_bench(*options, apply_malloc_mode(options->malloc_mode));
+}
+
 int dispatch(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) throw cli::UsageError("no command given (relay-host --help)");
@@ -270,10 +295,7 @@ int dispatch(int argc, char** argv) {
     if (args.size() < 2 || args[1] != "perception") {
       throw cli::UsageError("bench: the benchmark is \"bench perception\"");
     }
-    // The perception benchmark parses its own flags; hand it argv without "bench".
-    std::vector<char*> rest = {argv[0]};
-    for (int i = 3; i < argc; ++i) rest.push_back(argv[i]);
-    return perception::run_perception_bench(static_cast<int>(rest.size()), rest.data());
+    return bench_perception({args.begin() + 2, args.end()});
   }
   throw cli::UsageError("unknown command \"" + args[0] + "\" (relay-host --help)");
 }

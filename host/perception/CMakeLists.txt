@@ -1,10 +1,9 @@
 # Host perception: frame sources, GMM motion detection, our SURF (cv::Feature2D), target
-# recognition with RANSAC, window of attention, dynamic obstacles, grasp bins, per-frame pipeline
-# and its benchmark, target bearing and range, and the runner thread. Knows nothing about the
-# database: results leave through DetectionSink.
+# recognition with RANSAC, window of attention, dynamic obstacles, grasp bins, per-frame pipeline,
+# target bearing and range, and the runner thread. Knows nothing about the database: results
+# leave through DetectionSink. Its benchmark is bench/perception.
 add_library(relay_perception
   src/attention_tracker.cpp
-  src/bar_chart.cpp
   src/detection.cpp
   src/detection_sink.cpp
   src/dynamic_obstacle_detector.cpp
@@ -14,7 +13,6 @@ add_library(relay_perception
   src/hessian_filter.cpp
   src/motion_detector.cpp
   src/overlay.cpp
-  src/perception_bench.cpp
   src/perception_pipeline.cpp
   src/perception_runner.cpp
   src/scene_synthesizer.cpp
@@ -33,9 +31,5 @@ target_include_directories(relay_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS}
 target_compile_features(relay_perception PUBLIC cxx_std_20)
 target_link_libraries(relay_perception
   PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE spdlog::spdlog Boost::program_options)
-
-add_executable(relay-bench-perception apps/bench_perception_main.cpp)
-target_link_libraries(relay-bench-perception PRIVATE relay::perception)
-install(TARGETS relay-bench-perception RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  PRIVATE spdlog::spdlog)
 

@@ -17,7 +17,7 @@ namespace relay::perception {
 struct RecognizerConfig {
   RatioMatchConfig matching{};
   // cv::RANSAC, cv::USAC_DEFAULT, cv::USAC_MAGSAC, cv::USAC_ACCURATE, ... (findHomography).
-  // MAGSAC++ by default: in relay-bench-perception it kept the fewest wrong inliers on
+  // MAGSAC++ by default: in relay-host bench perception it kept the fewest wrong inliers on
   // graf1 -> graf3 (2.6 % against 5.1 % for RANSAC), the smallest corner errors on synthesized
   // scenes, and was the fastest of the four.
   int homography_method = cv::USAC_MAGSAC;
