@@ -48,7 +48,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       ++units;
       if (line.terminator != slcan::kOk || line.too_long) continue;
       const auto command = slcan::parse_adapter_command(line.text);
-      if (command && command.value.kind == slcan::AdapterCommand::Kind::kTransmit) {
+      if (command && command->kind == slcan::AdapterCommand::Kind::kTransmit) {
         ++transmits_asked;
       }
     }
@@ -57,8 +57,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     RELAY_FUZZ_CHECK(host_side.pending().empty());  // replies are whole lines
     for (const slcan::Line& line : replies) {
       const auto parsed = slcan::parse_adapter_reply(line, slcan::TimestampMode::kAbsent);
-      RELAY_FUZZ_CHECK(parsed.ok());
-      RELAY_FUZZ_CHECK(parsed.value.kind != slcan::AdapterReply::Kind::kFrame);
+      RELAY_FUZZ_CHECK(parsed.has_value());
+      RELAY_FUZZ_CHECK(parsed->kind != slcan::AdapterReply::Kind::kFrame);
     }
     RELAY_FUZZ_CHECK(transmitted.size() <= transmits_asked);
     for (const CanFrame& frame : transmitted) RELAY_FUZZ_CHECK(slcan::is_encodable(frame));
@@ -80,8 +80,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto decoded =
             slcan::decode_frame(*line, adapter.timestamps() ? slcan::TimestampMode::kRequired
                                                             : slcan::TimestampMode::kAbsent);
-        RELAY_FUZZ_CHECK(decoded.ok());
-        RELAY_FUZZ_CHECK(decoded.value.frame == frame);
+        RELAY_FUZZ_CHECK(decoded.has_value());
+        RELAY_FUZZ_CHECK(decoded->frame == frame);
       }
     }
   }

@@ -48,17 +48,19 @@ void check_frame_round_trip(const slcan::DecodedFrame& decoded, std::string_view
   RELAY_FUZZ_CHECK(line.size() <= slcan::kMaxLineLength + 1);
   RELAY_FUZZ_CHECK(line == upper(without_cr(text)) + "\r");
   const auto again = slcan::decode_frame(line);
-  RELAY_FUZZ_CHECK(again.ok());
-  RELAY_FUZZ_CHECK(again.value.frame == frame);
-  RELAY_FUZZ_CHECK(again.value.timestamp_ms == decoded.timestamp_ms);
+  RELAY_FUZZ_CHECK(again.has_value());
+  RELAY_FUZZ_CHECK(again->frame == frame);
+  RELAY_FUZZ_CHECK(again->timestamp_ms == decoded.timestamp_ms);
 }
 
 template <typename T>
-void check_error_position(const slcan::Decoded<T>& result, std::string_view text) {
-  if (result.ok()) return;
-  RELAY_FUZZ_CHECK(result.error != slcan::DecodeError::kNone);
-  RELAY_FUZZ_CHECK(result.error_offset <= std::max(text.size(), slcan::kMaxLineLength));
-  RELAY_FUZZ_CHECK(!slcan::describe(result, text).empty());
+void check_error_position(const relay::Expected<T, slcan::SlcanError>& result,
+                          std::string_view text) {
+  if (result) return;
+  // One of the named classes, never a value cast into the enum.
+  RELAY_FUZZ_CHECK(slcan::to_string(result.error().code) != "unknown decode error");
+  RELAY_FUZZ_CHECK(result.error().offset <= std::max(text.size(), slcan::kMaxLineLength));
+  RELAY_FUZZ_CHECK(!slcan::describe(result.error(), text).empty());
 }
 
 void check_decode_frame(std::string_view text) {
@@ -67,9 +69,9 @@ void check_decode_frame(std::string_view text) {
     const auto decoded = slcan::decode_frame(text, mode);
     check_error_position(decoded, text);
     if (!decoded) continue;
-    if (mode == slcan::TimestampMode::kAbsent) RELAY_FUZZ_CHECK(!decoded.value.timestamp_ms);
-    if (mode == slcan::TimestampMode::kRequired) RELAY_FUZZ_CHECK(decoded.value.timestamp_ms);
-    check_frame_round_trip(decoded.value, text);
+    if (mode == slcan::TimestampMode::kAbsent) RELAY_FUZZ_CHECK(!decoded->timestamp_ms);
+    if (mode == slcan::TimestampMode::kRequired) RELAY_FUZZ_CHECK(decoded->timestamp_ms);
+    check_frame_round_trip(*decoded, text);
   }
 }
 
@@ -77,11 +79,11 @@ void check_reply(const slcan::Line& line) {
   using Kind = slcan::AdapterReply::Kind;
   const auto reply = slcan::parse_adapter_reply(line);
   check_error_position(reply, line.text);
-  if (line.too_long) RELAY_FUZZ_CHECK(!reply.ok());
+  if (line.too_long) RELAY_FUZZ_CHECK(!reply.has_value());
   if (!reply) return;
   // A BEL is an error and only an error: never an acknowledgement or a frame.
-  RELAY_FUZZ_CHECK((line.terminator == slcan::kError) == (reply.value.kind == Kind::kError));
-  switch (reply.value.kind) {
+  RELAY_FUZZ_CHECK((line.terminator == slcan::kError) == (reply->kind == Kind::kError));
+  switch (reply->kind) {
     case Kind::kOk:
     case Kind::kError:
       RELAY_FUZZ_CHECK(line.text.empty());
@@ -91,15 +93,14 @@ void check_reply(const slcan::Line& line) {
       break;
     case Kind::kVersion:
     case Kind::kSerialNumber:
-      RELAY_FUZZ_CHECK(reply.value.text.size() == 4);
-      RELAY_FUZZ_CHECK(reply.value.text == std::string_view(line.text).substr(1));
+      RELAY_FUZZ_CHECK(reply->text.size() == 4);
+      RELAY_FUZZ_CHECK(reply->text == std::string_view(line.text).substr(1));
       break;
     case Kind::kStatusFlags:
-      RELAY_FUZZ_CHECK(slcan::status_flags_reply(reply.value.status_flags) ==
-                       upper(line.text) + "\r");
+      RELAY_FUZZ_CHECK(slcan::status_flags_reply(reply->status_flags) == upper(line.text) + "\r");
       break;
     case Kind::kFrame:
-      check_frame_round_trip(reply.value.frame, line.text);
+      check_frame_round_trip(reply->frame, line.text);
       break;
   }
 }
@@ -110,22 +111,21 @@ void check_command(std::string_view text) {
   check_error_position(command, text);
   if (!command) return;
   const std::string_view body = without_cr(text);
-  switch (command.value.kind) {
+  switch (command->kind) {
     case Kind::kSetBitrate:
-      RELAY_FUZZ_CHECK(slcan::bitrate_command(command.value.bitrate_bps) ==
-                       std::string(body) + "\r");
+      RELAY_FUZZ_CHECK(slcan::bitrate_command(command->bitrate_bps) == std::string(body) + "\r");
       break;
     case Kind::kTimestamps:
-      RELAY_FUZZ_CHECK(slcan::timestamps_command(command.value.timestamps_enabled) ==
+      RELAY_FUZZ_CHECK(slcan::timestamps_command(command->timestamps_enabled) ==
                        std::string(body) + "\r");
       break;
     case Kind::kTransmit: {
       // Hosts never send timestamps, so the line is exactly the frame.
-      const std::string line = slcan::encode_frame(command.value.frame);
+      const std::string line = slcan::encode_frame(command->frame);
       RELAY_FUZZ_CHECK(line == upper(body) + "\r");
       const auto again = slcan::parse_adapter_command(line);
-      RELAY_FUZZ_CHECK(again.ok() && again.value.kind == Kind::kTransmit);
-      RELAY_FUZZ_CHECK(again.value.frame == command.value.frame);
+      RELAY_FUZZ_CHECK(again.has_value() && again->kind == Kind::kTransmit);
+      RELAY_FUZZ_CHECK(again->frame == command->frame);
       break;
     }
     default:
@@ -181,19 +181,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string line =
         stamped ? slcan::encode_frame(frame, timestamp) : slcan::encode_frame(frame);
     const auto decoded = slcan::decode_frame(line);
-    RELAY_FUZZ_CHECK(decoded.ok());
-    RELAY_FUZZ_CHECK(decoded.value.frame == expected);
-    RELAY_FUZZ_CHECK(decoded.value.timestamp_ms.has_value() == stamped);
-    if (stamped) RELAY_FUZZ_CHECK(*decoded.value.timestamp_ms == timestamp);
+    RELAY_FUZZ_CHECK(decoded.has_value());
+    RELAY_FUZZ_CHECK(decoded->frame == expected);
+    RELAY_FUZZ_CHECK(decoded->timestamp_ms.has_value() == stamped);
+    if (stamped) RELAY_FUZZ_CHECK(*decoded->timestamp_ms == timestamp);
     slcan::LineSplitter splitter;
     const auto lines = splitter.feed(line);
     RELAY_FUZZ_CHECK(lines.size() == 1 && !lines[0].too_long);
     const auto reply = slcan::parse_adapter_reply(lines[0]);
-    RELAY_FUZZ_CHECK(reply.ok() && reply.value.kind == slcan::AdapterReply::Kind::kFrame);
-    RELAY_FUZZ_CHECK(reply.value.frame.frame == expected);
+    RELAY_FUZZ_CHECK(reply.has_value() && reply->kind == slcan::AdapterReply::Kind::kFrame);
+    RELAY_FUZZ_CHECK(reply->frame.frame == expected);
     if (!stamped) {
       const auto command = slcan::parse_adapter_command(line);
-      RELAY_FUZZ_CHECK(command.ok() && command.value.frame == expected);
+      RELAY_FUZZ_CHECK(command.has_value() && command->frame == expected);
     }
   }
   return 0;

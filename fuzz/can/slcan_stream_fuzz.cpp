@@ -114,7 +114,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case Kind::kFrame: {
         RELAY_FUZZ_CHECK(slcan::is_encodable(event.frame));
         const auto again = slcan::decode_frame(slcan::encode_frame(event.frame));
-        RELAY_FUZZ_CHECK(again.ok() && again.value.frame == event.frame);
+        RELAY_FUZZ_CHECK(again.has_value() && again->frame == event.frame);
         ++units;
         break;
       }

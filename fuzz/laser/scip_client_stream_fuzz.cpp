@@ -13,12 +13,7 @@
 #include "relay/laser/scip_reply_framer.hpp"
 #include "relay/laser/sensor_clock_estimator.hpp"
 
-using relay::laser::ScanEncoding;
-using relay::laser::ScipCodec;
-using relay::laser::ScipLineFormat;
-using relay::laser::ScipReplyFramer;
-using relay::laser::SensorClockEstimator;
-
+namespace relay::laser {
 namespace {
 
 // A small budget so that the overflow path is reached by short inputs too.
@@ -61,7 +56,7 @@ void handle_block(const std::string& block, SensorClockEstimator& clock, double&
   RELAY_FUZZ_CHECK(block.find("\n\n") == block.size() - 2);  // the first blank line ends it
   const auto reply = ScipCodec::parse_reply(block, ScipLineFormat::kEncoded);
   if (!reply) {
-    (void)relay::laser::describe(reply.failure());
+    (void)describe(reply.error());
     return;
   }
   const std::string& echo = reply.value().echo;
@@ -93,12 +88,7 @@ void handle_block(const std::string& block, SensorClockEstimator& clock, double&
   }
 }
 
-}  // namespace
-
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  if (size == 0) return 0;
-  const unsigned seed = data[0];
-  const std::string_view bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
+void check_stream(std::string_view bytes, unsigned seed) {
   const Framed chunked = frame(bytes, seed);
   const Framed whole = frame(bytes, 0);
   RELAY_FUZZ_CHECK(chunked.overflowed == whole.overflowed);
@@ -112,5 +102,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   SensorClockEstimator clock;
   double host_ms = 1.7e12;
   for (const auto& block : whole.blocks) handle_block(block, clock, host_ms);
+}
+
+}  // namespace
+}  // namespace relay::laser
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  relay::laser::check_stream(std::string_view(reinterpret_cast<const char*>(data) + 1, size - 1),
+                             data[0]);
   return 0;
 }

@@ -79,9 +79,9 @@ void check_scan(const ScipReply& reply, ScanEncoding encoding) {
   const std::string block =
       ScipCodec::encode_scan_reply(reply.echo, reply.status, value.timestamp_ms, payload);
   const auto again = ScipCodec::parse_reply(block);
-  RELAY_FUZZ_CHECK(again.ok());
+  RELAY_FUZZ_CHECK(again.has_value());
   const auto rescan = ScipCodec::decode_scan(again.value(), encoding);
-  RELAY_FUZZ_CHECK(rescan.ok());
+  RELAY_FUZZ_CHECK(rescan.has_value());
   RELAY_FUZZ_CHECK(rescan.value().timestamp_ms == value.timestamp_ms);
   RELAY_FUZZ_CHECK(rescan.value().ranges_mm == value.ranges_mm);
   RELAY_FUZZ_CHECK(rescan.value().intensities == value.intensities);

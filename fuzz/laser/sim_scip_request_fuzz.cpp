@@ -12,15 +12,11 @@
 #include "relay/sim_laser/scip_line_framer.hpp"
 #include "relay/sim_laser/scip_responder.hpp"
 
-using relay::laser::ScanEncoding;
-using relay::laser::ScipCodec;
-using relay::laser::ScipLineFormat;
-using relay::sim_laser::ReceivedLine;
-using relay::sim_laser::ScipLineFramer;
-using relay::sim_laser::ScipResponder;
-using relay::sim_laser::StreamRequest;
-
+namespace relay::sim_laser {
 namespace {
+
+using laser::ScipCodec;
+using laser::ScipLineFormat;
 
 std::vector<std::uint32_t> full_scan() {
   std::vector<std::uint32_t> scan(1081);
@@ -35,7 +31,7 @@ std::vector<ReceivedLine> frame(std::string_view bytes, std::size_t chunk) {
   for (std::size_t at = 0; at < bytes.size(); at += chunk) {
     framer.feed(bytes.substr(at, chunk));
     while (auto line = framer.next_line()) lines.push_back(std::move(*line));
-    RELAY_FUZZ_CHECK(framer.pending_bytes() <= relay::laser::kScipMaxCommandChars);
+    RELAY_FUZZ_CHECK(framer.pending_bytes() <= laser::kScipMaxCommandChars);
   }
   return lines;
 }
@@ -45,32 +41,27 @@ void check_reply(const std::string& bytes, const std::string& echo) {
                                               echo.rfind("PP", 0) == 0 || echo.rfind("II", 0) == 0);
   const auto reply = ScipCodec::parse_reply(
       bytes, key_value ? ScipLineFormat::kKeyValue : ScipLineFormat::kEncoded);
-  RELAY_FUZZ_CHECK(reply.ok());
+  RELAY_FUZZ_CHECK(reply.has_value());
   RELAY_FUZZ_CHECK(reply.value().echo == echo);
   RELAY_FUZZ_CHECK(reply.value().status.size() == 2);
   if (key_value && reply.value().status == "00") {
-    RELAY_FUZZ_CHECK(ScipCodec::parse_key_values(reply.value()).ok());
+    RELAY_FUZZ_CHECK(ScipCodec::parse_key_values(reply.value()).has_value());
   }
 }
 
 void check_scan_block(const std::string& bytes, const StreamRequest& request, bool stream) {
   const auto reply = ScipCodec::parse_reply(bytes);
-  RELAY_FUZZ_CHECK(reply.ok());
+  RELAY_FUZZ_CHECK(reply.has_value());
   RELAY_FUZZ_CHECK(reply.value().status == (stream ? "99" : "00"));
   const auto scan = ScipCodec::decode_scan(reply.value(), request.encoding);
-  RELAY_FUZZ_CHECK(scan.ok());
+  RELAY_FUZZ_CHECK(scan.has_value());
   const int cluster = request.cluster_count < 1 ? 1 : request.cluster_count;
   const auto expected =
       static_cast<std::size_t>((request.end_step - request.start_step + cluster) / cluster);
   RELAY_FUZZ_CHECK(scan.value().ranges_mm.size() == expected);
 }
 
-}  // namespace
-
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  if (size == 0) return 0;
-  const std::size_t chunk = 1 + data[0] % 64;
-  const std::string_view bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
+void check_requests(std::string_view bytes, std::size_t chunk) {
   const auto lines = frame(bytes, chunk);
   const auto whole = frame(bytes, bytes.size() + 1);
   RELAY_FUZZ_CHECK(lines.size() == whole.size());
@@ -84,8 +75,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const auto& line : lines) {
     RELAY_FUZZ_CHECK(!line.text.empty());
     RELAY_FUZZ_CHECK(line.text.find_first_of("\r\n") == std::string::npos);
-    RELAY_FUZZ_CHECK(line.text.size() <= relay::laser::kScipMaxCommandChars);
-    now_ms = (now_ms + 7) % relay::laser::kScipTimestampModulus;
+    RELAY_FUZZ_CHECK(line.text.size() <= laser::kScipMaxCommandChars);
+    now_ms = (now_ms + 7) % laser::kScipTimestampModulus;
     const auto outcome =
         line.overlong ? responder.handle_overlong(line.text) : responder.handle(line.text, now_ms);
     if (outcome.single_scan) {
@@ -100,5 +91,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                        *outcome.start_stream, true);
     }
   }
+}
+
+}  // namespace
+}  // namespace relay::sim_laser
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const std::size_t chunk = 1 + data[0] % 64;
+  relay::sim_laser::check_requests(
+      std::string_view(reinterpret_cast<const char*>(data) + 1, size - 1), chunk);
   return 0;
 }

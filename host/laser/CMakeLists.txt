@@ -5,9 +5,10 @@ add_library(relay_laser
   src/sensor_clock_estimator.cpp
   src/laser_scan.cpp
   src/scip_client.cpp
+  src/coroutine_errors.cpp
 )
 add_library(relay::laser ALIAS relay_laser)
 target_include_directories(relay_laser PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_features(relay_laser PUBLIC cxx_std_20)
-target_link_libraries(relay_laser PUBLIC Boost::headers spdlog::spdlog Threads::Threads)
+target_link_libraries(relay_laser PUBLIC relay::shared Boost::headers spdlog::spdlog Threads::Threads)

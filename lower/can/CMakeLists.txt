@@ -12,4 +12,4 @@ add_library(relay::can ALIAS relay_can)
 target_include_directories(relay_can PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_features(relay_can PUBLIC cxx_std_20)
-target_link_libraries(relay_can PUBLIC Boost::headers spdlog::spdlog Threads::Threads)
+target_link_libraries(relay_can PUBLIC relay::shared Boost::headers spdlog::spdlog Threads::Threads)

@@ -1,6 +1,6 @@
 # Unit and pseudo-terminal tests of relay::can.
 add_executable(can_slcan_codec_test slcan_codec_test.cpp can_frame_test.cpp)
-target_link_libraries(can_slcan_codec_test PRIVATE relay::can GTest::gtest_main)
+target_link_libraries(can_slcan_codec_test PRIVATE relay::can relay_test_support GTest::gtest_main)
 gtest_discover_tests(can_slcan_codec_test TEST_PREFIX "can." DISCOVERY_TIMEOUT 30)
 
 add_executable(can_socketcan_test socketcan_test.cpp transport_factory_test.cpp)

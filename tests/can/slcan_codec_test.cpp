@@ -3,60 +3,53 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "can_frame_builders.hpp"
 #include "relay/can/slcan_receiver.hpp"
 
 namespace relay::can::slcan {
 namespace {
 
-CanFrame make_frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes,
-                    bool extended = false) {
-  CanFrame frame;
-  frame.id = id;
-  frame.extended = extended;
-  frame.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (const auto b : bytes) frame.data[i++] = b;
-  return frame;
-}
+using test::data_frame;
+using test::remote_frame;
 
-CanFrame make_remote(std::uint32_t id, std::uint8_t dlc, bool extended) {
-  CanFrame frame;
-  frame.id = id;
-  frame.extended = extended;
-  frame.remote = true;
-  frame.dlc = dlc;
-  return frame;
+// The class of the error a result holds, nullopt for a value: comparing it fails cleanly for a
+// line that decodes, where reading error() would be a bug of the test.
+template <typename T>
+std::optional<DecodeError> error_code(const Expected<T, SlcanError>& result) {
+  if (result) return std::nullopt;
+  return result.error().code;
 }
 
 TEST(SlcanEncode, StandardDataFrameIsByteExact) {
-  const auto frame = make_frame(0x601, {0x2B, 0x40, 0x60, 0x00, 0x06, 0x00, 0x00, 0x00});
+  const auto frame = data_frame(0x601, {0x2B, 0x40, 0x60, 0x00, 0x06, 0x00, 0x00, 0x00});
   EXPECT_EQ(encode_frame(frame), "t60182B40600006000000\r");
 }
 
 TEST(SlcanEncode, ExtendedDataFrameUsesEightIdDigits) {
-  EXPECT_EQ(encode_frame(make_frame(0x1ABCDEF, {0xAA, 0x0B}, true)), "T01ABCDEF2AA0B\r");
+  EXPECT_EQ(encode_frame(data_frame(0x1ABCDEF, {0xAA, 0x0B}, true)), "T01ABCDEF2AA0B\r");
 }
 
 TEST(SlcanEncode, RemoteFramesCarryDlcButNoData) {
-  EXPECT_EQ(encode_frame(make_remote(0x701, 1, false)), "r7011\r");
-  EXPECT_EQ(encode_frame(make_remote(0x1FFFFFFF, 8, true)), "R1FFFFFFF8\r");
+  EXPECT_EQ(encode_frame(remote_frame(0x701, 1, false)), "r7011\r");
+  EXPECT_EQ(encode_frame(remote_frame(0x1FFFFFFF, 8, true)), "R1FFFFFFF8\r");
 }
 
 TEST(SlcanEncode, EmptyDataFrame) {
-  EXPECT_EQ(encode_frame(make_frame(0x000, {})), "t0000\r");
+  EXPECT_EQ(encode_frame(data_frame(0x000, {})), "t0000\r");
 }
 
 TEST(SlcanEncode, TimestampSuffixIsFourUppercaseHexDigits) {
-  EXPECT_EQ(encode_frame(make_frame(0x181, {0x01}), 0xEA5F), "t181101EA5F\r");
+  EXPECT_EQ(encode_frame(data_frame(0x181, {0x01}), 0xEA5F), "t181101EA5F\r");
 }
 
 TEST(SlcanEncode, OutOfRangeFramesAreRejected) {
-  EXPECT_THROW(encode_frame(make_frame(0x800, {})), std::invalid_argument);
-  EXPECT_THROW(encode_frame(make_frame(0x20000000, {}, true)), std::invalid_argument);
-  CanFrame too_long = make_frame(0x100, {});
+  EXPECT_THROW(encode_frame(data_frame(0x800, {})), std::invalid_argument);
+  EXPECT_THROW(encode_frame(data_frame(0x20000000, {}, true)), std::invalid_argument);
+  CanFrame too_long = data_frame(0x100, {});
   too_long.dlc = 9;
   EXPECT_THROW(encode_frame(too_long), std::invalid_argument);
   EXPECT_FALSE(is_encodable(too_long));
@@ -64,40 +57,41 @@ TEST(SlcanEncode, OutOfRangeFramesAreRejected) {
 
 TEST(SlcanDecode, RoundTripsEveryFrameKind) {
   const CanFrame frames[] = {
-      make_frame(0x601, {0x40, 0x41, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}),
-      make_frame(0x7FF, {}),
-      make_frame(0x0, {0xFF}, true),
-      make_frame(0x1FFFFFFF, {1, 2, 3, 4, 5, 6, 7, 8}, true),
-      make_remote(0x123, 8, false),
-      make_remote(0x12345, 0, true),
+      data_frame(0x601, {0x40, 0x41, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}),
+      data_frame(0x7FF, {}),
+      data_frame(0x0, {0xFF}, true),
+      data_frame(0x1FFFFFFF, {1, 2, 3, 4, 5, 6, 7, 8}, true),
+      remote_frame(0x123, 8, false),
+      remote_frame(0x12345, 0, true),
   };
   for (const auto& frame : frames) {
     const std::string line = encode_frame(frame);
     const auto decoded = decode_frame(line);
-    ASSERT_TRUE(decoded.ok()) << describe(decoded, line);
-    EXPECT_EQ(decoded.value.frame, frame) << line;
-    EXPECT_FALSE(decoded.value.timestamp_ms.has_value());
-    EXPECT_EQ(encode_frame(decoded.value.frame), line);
+    ASSERT_TRUE(decoded.has_value()) << describe(decoded.error(), line);
+    EXPECT_EQ(decoded->frame, frame) << line;
+    EXPECT_FALSE(decoded->timestamp_ms.has_value());
+    EXPECT_EQ(encode_frame(decoded->frame), line);
 
     const std::string stamped = encode_frame(frame, 0x1234);
     const auto decoded_stamped = decode_frame(stamped);
-    ASSERT_TRUE(decoded_stamped.ok()) << describe(decoded_stamped, stamped);
-    EXPECT_EQ(decoded_stamped.value.frame, frame);
-    EXPECT_EQ(decoded_stamped.value.timestamp_ms, 0x1234);
+    ASSERT_TRUE(decoded_stamped.has_value()) << describe(decoded_stamped.error(), stamped);
+    EXPECT_EQ(decoded_stamped->frame, frame);
+    EXPECT_EQ(decoded_stamped->timestamp_ms, 0x1234);
   }
 }
 
 TEST(SlcanDecode, AcceptsLowercaseHex) {
   const auto decoded = decode_frame("t5812ab4c");
-  ASSERT_TRUE(decoded.ok());
-  EXPECT_EQ(decoded.value.frame, make_frame(0x581, {0xAB, 0x4C}));
+  ASSERT_TRUE(decoded.has_value());
+  EXPECT_EQ(decoded->frame, data_frame(0x581, {0xAB, 0x4C}));
 }
 
 TEST(SlcanDecode, TimestampModeIsEnforced) {
-  EXPECT_EQ(decode_frame("t1811010001", TimestampMode::kAbsent).error,
+  EXPECT_EQ(error_code(decode_frame("t1811010001", TimestampMode::kAbsent)),
             DecodeError::kLengthMismatch);
-  EXPECT_EQ(decode_frame("t18110", TimestampMode::kRequired).error, DecodeError::kLengthMismatch);
-  EXPECT_TRUE(decode_frame("t1811010001", TimestampMode::kRequired).ok());
+  EXPECT_EQ(error_code(decode_frame("t18110", TimestampMode::kRequired)),
+            DecodeError::kLengthMismatch);
+  EXPECT_TRUE(decode_frame("t1811010001", TimestampMode::kRequired).has_value());
 }
 
 struct BadLine {
@@ -111,9 +105,9 @@ class SlcanDecodeErrors : public ::testing::TestWithParam<BadLine> {};
 TEST_P(SlcanDecodeErrors, ReportsTheErrorClassAndOffset) {
   const auto& bad = GetParam();
   const auto decoded = decode_frame(bad.line);
-  EXPECT_FALSE(decoded.ok());
-  EXPECT_EQ(decoded.error, bad.error) << describe(decoded, bad.line);
-  EXPECT_EQ(decoded.error_offset, bad.offset) << describe(decoded, bad.line);
+  ASSERT_FALSE(decoded.has_value());
+  EXPECT_EQ(decoded.error().code, bad.error) << describe(decoded.error(), bad.line);
+  EXPECT_EQ(decoded.error().offset, bad.offset) << describe(decoded.error(), bad.line);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -137,7 +131,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(SlcanDescribe, NamesTheErrorOffsetAndEscapedLine) {
   const std::string line = "t12G0\r";
   const auto decoded = decode_frame(line);
-  EXPECT_EQ(describe(decoded, line), "bad hex digit at offset 3 in line \"t12G0\\r\"");
+  EXPECT_EQ(describe(decoded.error(), line), "bad hex digit at offset 3 in line \"t12G0\\r\"");
 }
 
 TEST(SlcanBitrate, TableMatchesLawicelS0ToS8) {
@@ -176,7 +170,7 @@ TEST(SlcanLineSplitter, ReassemblesLinesAcrossChunksAndSplitsOnBell) {
 }
 
 TEST(SlcanLineSplitter, LongestValidLineIsNotFlagged) {
-  CanFrame frame = make_frame(0x1FFFFFFF, {1, 2, 3, 4, 5, 6, 7, 8}, true);
+  CanFrame frame = data_frame(0x1FFFFFFF, {1, 2, 3, 4, 5, 6, 7, 8}, true);
   const std::string line = encode_frame(frame, 0xEA5F);
   ASSERT_EQ(line.size(), kMaxLineLength + 1);  // plus '\r'
   LineSplitter splitter;
@@ -184,8 +178,8 @@ TEST(SlcanLineSplitter, LongestValidLineIsNotFlagged) {
   ASSERT_EQ(lines.size(), 1u);
   EXPECT_FALSE(lines[0].too_long);
   const auto reply = parse_adapter_reply(lines[0]);
-  ASSERT_TRUE(reply.ok()) << describe(reply, lines[0].text);
-  EXPECT_EQ(reply.value.frame.frame, frame);
+  ASSERT_TRUE(reply.has_value()) << describe(reply.error(), lines[0].text);
+  EXPECT_EQ(reply->frame.frame, frame);
 }
 
 TEST(SlcanLineSplitter, FlagsOverlongLinesAndRecovers) {
@@ -195,51 +189,51 @@ TEST(SlcanLineSplitter, FlagsOverlongLinesAndRecovers) {
   EXPECT_TRUE(lines[0].too_long);
   EXPECT_EQ(lines[0].text.size(), kMaxLineLength);
   EXPECT_EQ(lines[1], (Line{"O", '\r', false}));
-  EXPECT_EQ(parse_adapter_reply(lines[0]).error, DecodeError::kLineTooLong);
+  EXPECT_EQ(error_code(parse_adapter_reply(lines[0])), DecodeError::kLineTooLong);
 }
 
 TEST(SlcanAdapterReply, ClassifiesEveryReply) {
   using Kind = AdapterReply::Kind;
-  EXPECT_EQ(parse_adapter_reply(Line{"", '\r'}).value.kind, Kind::kOk);
-  EXPECT_EQ(parse_adapter_reply(Line{"", '\a'}).value.kind, Kind::kError);
-  EXPECT_EQ(parse_adapter_reply(Line{"z", '\r'}).value.kind, Kind::kTransmitAck);
-  EXPECT_EQ(parse_adapter_reply(Line{"Z", '\r'}).value.kind, Kind::kTransmitAck);
+  EXPECT_EQ(parse_adapter_reply(Line{"", '\r'})->kind, Kind::kOk);
+  EXPECT_EQ(parse_adapter_reply(Line{"", '\a'})->kind, Kind::kError);
+  EXPECT_EQ(parse_adapter_reply(Line{"z", '\r'})->kind, Kind::kTransmitAck);
+  EXPECT_EQ(parse_adapter_reply(Line{"Z", '\r'})->kind, Kind::kTransmitAck);
 
   const Line version{"V1013", '\r'};
   const auto v = parse_adapter_reply(version);
-  ASSERT_TRUE(v.ok());
-  EXPECT_EQ(v.value.kind, Kind::kVersion);
-  EXPECT_EQ(v.value.text, "1013");
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->kind, Kind::kVersion);
+  EXPECT_EQ(v->text, "1013");
 
   const Line serial{"NA123", '\r'};
   const auto n = parse_adapter_reply(serial);
-  ASSERT_TRUE(n.ok());
-  EXPECT_EQ(n.value.kind, Kind::kSerialNumber);
-  EXPECT_EQ(n.value.text, "A123");
+  ASSERT_TRUE(n.has_value());
+  EXPECT_EQ(n->kind, Kind::kSerialNumber);
+  EXPECT_EQ(n->text, "A123");
 
   const auto f = parse_adapter_reply(Line{"F8C", '\r'});
-  ASSERT_TRUE(f.ok());
-  EXPECT_EQ(f.value.kind, Kind::kStatusFlags);
-  EXPECT_EQ(f.value.status_flags, 0x8C);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->kind, Kind::kStatusFlags);
+  EXPECT_EQ(f->status_flags, 0x8C);
 
   const auto frame =
       parse_adapter_reply(Line{"t5818"
                                "4B41600037020000"
                                "03E8",
                                '\r'});
-  ASSERT_TRUE(frame.ok());
-  EXPECT_EQ(frame.value.kind, Kind::kFrame);
-  EXPECT_EQ(frame.value.frame.frame, make_frame(0x581, {0x4B, 0x41, 0x60, 0x00, 0x37, 0x02, 0, 0}));
-  EXPECT_EQ(frame.value.frame.timestamp_ms, 1000);
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_EQ(frame->kind, Kind::kFrame);
+  EXPECT_EQ(frame->frame.frame, data_frame(0x581, {0x4B, 0x41, 0x60, 0x00, 0x37, 0x02, 0, 0}));
+  EXPECT_EQ(frame->frame.timestamp_ms, 1000);
 }
 
 TEST(SlcanAdapterReply, RejectsMalformedReplies) {
-  EXPECT_EQ(parse_adapter_reply(Line{"q", '\r'}).error, DecodeError::kUnknownCommand);
-  EXPECT_EQ(parse_adapter_reply(Line{"junk", '\a'}).error, DecodeError::kUnknownCommand);
-  EXPECT_EQ(parse_adapter_reply(Line{"zz", '\r'}).error, DecodeError::kBadArgument);
-  EXPECT_EQ(parse_adapter_reply(Line{"V10", '\r'}).error, DecodeError::kLengthMismatch);
-  EXPECT_EQ(parse_adapter_reply(Line{"FG0", '\r'}).error, DecodeError::kBadHex);
-  EXPECT_EQ(parse_adapter_reply(Line{"t5819", '\r'}).error, DecodeError::kDlcTooLarge);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"q", '\r'})), DecodeError::kUnknownCommand);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"junk", '\a'})), DecodeError::kUnknownCommand);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"zz", '\r'})), DecodeError::kBadArgument);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"V10", '\r'})), DecodeError::kLengthMismatch);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"FG0", '\r'})), DecodeError::kBadHex);
+  EXPECT_EQ(error_code(parse_adapter_reply(Line{"t5819", '\r'})), DecodeError::kDlcTooLarge);
 }
 
 TEST(SlcanReceiver, RepliesCompleteTheSentLinesInOrderAroundReceivedFrames) {
@@ -252,7 +246,7 @@ TEST(SlcanReceiver, RepliesCompleteTheSentLinesInOrderAroundReceivedFrames) {
   events = receiver.feed("10\rz\r\a\r");
   ASSERT_EQ(events.size(), 4u);
   EXPECT_EQ(events[0].kind, Kind::kFrame);
-  EXPECT_EQ(events[0].frame, make_frame(0x581, {}));
+  EXPECT_EQ(events[0].frame, data_frame(0x581, {}));
   EXPECT_EQ(events[1].kind, Kind::kAccepted);
   EXPECT_EQ(events[1].line, "t6010\r");
   EXPECT_EQ(events[1].reply_kind, AdapterReply::Kind::kTransmitAck);
@@ -302,42 +296,42 @@ TEST(SlcanReceiver, GivingUpAndResetForgetTheAwaitedLines) {
 
 TEST(SlcanAdapterCommand, ParsesEveryHostCommand) {
   using Kind = AdapterCommand::Kind;
-  EXPECT_EQ(parse_adapter_command("O").value.kind, Kind::kOpen);
-  EXPECT_EQ(parse_adapter_command("O\r").value.kind, Kind::kOpen);
-  EXPECT_EQ(parse_adapter_command("L").value.kind, Kind::kListenOnly);
-  EXPECT_EQ(parse_adapter_command("C").value.kind, Kind::kClose);
-  EXPECT_EQ(parse_adapter_command("V").value.kind, Kind::kVersion);
-  EXPECT_EQ(parse_adapter_command("N").value.kind, Kind::kSerialNumber);
-  EXPECT_EQ(parse_adapter_command("F").value.kind, Kind::kStatusFlags);
+  EXPECT_EQ(parse_adapter_command("O")->kind, Kind::kOpen);
+  EXPECT_EQ(parse_adapter_command("O\r")->kind, Kind::kOpen);
+  EXPECT_EQ(parse_adapter_command("L")->kind, Kind::kListenOnly);
+  EXPECT_EQ(parse_adapter_command("C")->kind, Kind::kClose);
+  EXPECT_EQ(parse_adapter_command("V")->kind, Kind::kVersion);
+  EXPECT_EQ(parse_adapter_command("N")->kind, Kind::kSerialNumber);
+  EXPECT_EQ(parse_adapter_command("F")->kind, Kind::kStatusFlags);
   for (std::size_t i = 0; i < kBitratesBps.size(); ++i) {
     const auto command = parse_adapter_command(bitrate_command(kBitratesBps[i]));
-    ASSERT_TRUE(command.ok());
-    EXPECT_EQ(command.value.kind, Kind::kSetBitrate);
-    EXPECT_EQ(command.value.bitrate_bps, kBitratesBps[i]);
+    ASSERT_TRUE(command.has_value());
+    EXPECT_EQ(command->kind, Kind::kSetBitrate);
+    EXPECT_EQ(command->bitrate_bps, kBitratesBps[i]);
   }
   const auto z1 = parse_adapter_command("Z1");
-  ASSERT_TRUE(z1.ok());
-  EXPECT_EQ(z1.value.kind, Kind::kTimestamps);
-  EXPECT_TRUE(z1.value.timestamps_enabled);
-  EXPECT_FALSE(parse_adapter_command("Z0").value.timestamps_enabled);
+  ASSERT_TRUE(z1.has_value());
+  EXPECT_EQ(z1->kind, Kind::kTimestamps);
+  EXPECT_TRUE(z1->timestamps_enabled);
+  EXPECT_FALSE(parse_adapter_command("Z0")->timestamps_enabled);
 
-  const auto frame = make_frame(0x605, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0});
+  const auto frame = data_frame(0x605, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0});
   const auto transmit = parse_adapter_command(encode_frame(frame));
-  ASSERT_TRUE(transmit.ok());
-  EXPECT_EQ(transmit.value.kind, Kind::kTransmit);
-  EXPECT_EQ(transmit.value.frame, frame);
+  ASSERT_TRUE(transmit.has_value());
+  EXPECT_EQ(transmit->kind, Kind::kTransmit);
+  EXPECT_EQ(transmit->frame, frame);
 }
 
 TEST(SlcanAdapterCommand, RejectsBadCommands) {
-  EXPECT_EQ(parse_adapter_command("").error, DecodeError::kEmptyLine);
-  EXPECT_EQ(parse_adapter_command("Q").error, DecodeError::kUnknownCommand);
-  EXPECT_EQ(parse_adapter_command("S9").error, DecodeError::kBadArgument);
-  EXPECT_EQ(parse_adapter_command("S").error, DecodeError::kBadArgument);
-  EXPECT_EQ(parse_adapter_command("Z2").error, DecodeError::kBadArgument);
-  EXPECT_EQ(parse_adapter_command("Ox").error, DecodeError::kBadArgument);
+  EXPECT_EQ(error_code(parse_adapter_command("")), DecodeError::kEmptyLine);
+  EXPECT_EQ(error_code(parse_adapter_command("Q")), DecodeError::kUnknownCommand);
+  EXPECT_EQ(error_code(parse_adapter_command("S9")), DecodeError::kBadArgument);
+  EXPECT_EQ(error_code(parse_adapter_command("S")), DecodeError::kBadArgument);
+  EXPECT_EQ(error_code(parse_adapter_command("Z2")), DecodeError::kBadArgument);
+  EXPECT_EQ(error_code(parse_adapter_command("Ox")), DecodeError::kBadArgument);
   // Hosts never send timestamps: the extra digits are a length error here.
-  EXPECT_EQ(parse_adapter_command("t1811010001").error, DecodeError::kLengthMismatch);
-  EXPECT_EQ(parse_adapter_command("t8000").error, DecodeError::kIdOutOfRange);
+  EXPECT_EQ(error_code(parse_adapter_command("t1811010001")), DecodeError::kLengthMismatch);
+  EXPECT_EQ(error_code(parse_adapter_command("t8000")), DecodeError::kIdOutOfRange);
 }
 
 }  // namespace

@@ -102,8 +102,7 @@ class ScriptedAdapter {
           lines_.push_back(line.text);
         }
         const auto command = slcan::parse_adapter_command(line.text);
-        const std::string reply =
-            command ? script_(command.value) : std::string(slcan::kErrorReply);
+        const std::string reply = command ? script_(*command) : std::string(slcan::kErrorReply);
         if (!reply.empty()) write(reply);
       }
     }

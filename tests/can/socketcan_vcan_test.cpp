@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "can_frame_builders.hpp"
 #include "relay/can/socketcan_transport.hpp"
 #include "run_until.hpp"
 
@@ -22,6 +23,8 @@ namespace relay::can {
 namespace {
 
 using namespace std::chrono_literals;
+using test::data_frame;
+using test::remote_frame;
 using ::testing::HasSubstr;
 
 constexpr const char* kInterface = "vcan0";
@@ -54,65 +57,51 @@ class SocketCanVcanTest : public ::testing::Test {
         [this](const std::error_code&, std::string_view what) { errors_.emplace_back(what); });
   }
 
+  // Two transports on the interface, open, each recording what it hears.
+  struct SenderAndReceiver {
+    explicit SenderAndReceiver(SocketCanVcanTest& test)
+        : sender(test.io_, kInterface), receiver(test.io_, kInterface) {
+      test.open(sender, at_sender);
+      test.open(receiver, at_receiver);
+    }
+    SocketCanTransport sender;
+    SocketCanTransport receiver;
+    std::vector<CanFrame> at_sender;
+    std::vector<CanFrame> at_receiver;
+  };
+
   boost::asio::io_context io_;
   std::vector<std::string> errors_;
 };
 
-CanFrame data_frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes,
-                    bool extended = false) {
-  CanFrame frame;
-  frame.id = id;
-  frame.extended = extended;
-  frame.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (const auto b : bytes) frame.data[i++] = b;
-  return frame;
-}
-
 TEST_F(SocketCanVcanTest, FramesCrossTheKernelUnchangedAndInOrder) {
-  SocketCanTransport sender(io_, kInterface);
-  SocketCanTransport receiver(io_, kInterface);
-  std::vector<CanFrame> at_sender;
-  std::vector<CanFrame> at_receiver;
-  open(sender, at_sender);
-  open(receiver, at_receiver);
-
-  CanFrame remote;
-  remote.id = 0x1ABCDEF;
-  remote.extended = true;
-  remote.remote = true;
-  remote.dlc = 3;
+  SenderAndReceiver bus(*this);
   const std::vector<CanFrame> sent = {
       data_frame(0x601, {0x40, 0x41, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}),
       data_frame(0x000, {0x01, 0x00}),
       data_frame(0x7FF, {}),
       data_frame(0x1FFFFFFF, {0xDE, 0xAD}, true),
-      remote,
+      remote_frame(0x1ABCDEF, 3, true),
   };
-  for (const auto& frame : sent) sender.send(frame);
-  ASSERT_TRUE(run_until([&] { return at_receiver.size() == sent.size(); }));
-  EXPECT_EQ(at_receiver, sent);
+  for (const auto& frame : sent) bus.sender.send(frame);
+  ASSERT_TRUE(run_until([&] { return bus.at_receiver.size() == sent.size(); }));
+  EXPECT_EQ(bus.at_receiver, sent);
   // CAN_RAW_RECV_OWN_MSGS is off: a transport never hears its own frames.
-  EXPECT_TRUE(at_sender.empty());
+  EXPECT_TRUE(bus.at_sender.empty());
   EXPECT_TRUE(errors_.empty());
 }
 
 TEST_F(SocketCanVcanTest, CloseStillSendsTheQueuedFrames) {
   // A shutdown queues zero velocities and closes at once: none of them may be lost.
-  SocketCanTransport sender(io_, kInterface);
-  SocketCanTransport receiver(io_, kInterface);
-  std::vector<CanFrame> at_sender;
-  std::vector<CanFrame> at_receiver;
-  open(sender, at_sender);
-  open(receiver, at_receiver);
+  SenderAndReceiver bus(*this);
   const std::vector<CanFrame> sent = {
       data_frame(0x201, {0x00, 0x00}), data_frame(0x202, {0x00, 0x00}),
       data_frame(0x203, {0x00, 0x00}), data_frame(0x204, {0x00, 0x00})};
-  for (const auto& frame : sent) sender.send(frame);
-  sender.close();
-  ASSERT_TRUE(run_until([&] { return at_receiver.size() == sent.size(); }))
-      << at_receiver.size() << " of " << sent.size() << " frames arrived";
-  EXPECT_EQ(at_receiver, sent);
+  for (const auto& frame : sent) bus.sender.send(frame);
+  bus.sender.close();
+  ASSERT_TRUE(run_until([&] { return bus.at_receiver.size() == sent.size(); }))
+      << bus.at_receiver.size() << " of " << sent.size() << " frames arrived";
+  EXPECT_EQ(bus.at_receiver, sent);
 }
 
 TEST_F(SocketCanVcanTest, MissingInterfaceHasItsOwnMessage) {

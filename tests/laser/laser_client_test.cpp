@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "laser_test_world.hpp"
 #include "relay/laser/scip_client.hpp"
 #include "relay/laser/scip_codec.hpp"
 #include "relay/sim_laser/laser_simulator.hpp"
@@ -23,16 +24,6 @@ namespace {
 
 using relay::sim_laser::LaserSimulator;
 using relay::sim_laser::LaserSimulatorOptions;
-using relay::sim_world::Scenario;
-using relay::sim_world::Wall;
-using relay::sim_world::World;
-
-// A wall 1 m in front of the laser (laser at x = 0.3 m on the robot at the origin).
-Scenario wall_one_metre_ahead() {
-  Scenario scenario;
-  scenario.walls.push_back(Wall{{1.3, -5.0}, {1.3, 5.0}});
-  return scenario;
-}
 
 // Runs the io_context until `done` holds or a generous safety limit passes; the limit only keeps
 // a broken build from hanging, it is not what the tests measure.
@@ -59,16 +50,29 @@ class ScipClientTest : public ::testing::Test {
     return config;
   }
 
+  // Streams from `client` into scans_ and errors_, in the order delivered.
+  void record_stream(ScipClient& client) {
+    client.start_streaming([this](const LaserScan& s) { scans_.push_back(s); },
+                           [this](const LaserError& e) { errors_.push_back(e); });
+  }
+
+  // Stops the client and lets its QT and socket close run.
+  void stop(ScipClient& client) {
+    client.stop();
+    drain(io_);
+  }
+
   boost::asio::io_context io_;
-  World world_{wall_one_metre_ahead()};
+  sim_world::World world_{test::wall_one_metre_ahead()};
+  std::vector<LaserScan> scans_;
+  std::vector<LaserError> errors_;
 };
 
 TEST_F(ScipClientTest, HandshakeReadsTheUst10lxParameters) {
   LaserSimulator sim(io_, world_, 0);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
-  ASSERT_TRUE(run_until(io_, [&] { return !scans.empty(); }));
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return !scans_.empty(); }));
   const auto& info = client.sensor_info();
   ASSERT_TRUE(info.has_value());
   EXPECT_EQ(info->vendor, "Hokuyo Automatic Co., Ltd.");
@@ -85,21 +89,17 @@ TEST_F(ScipClientTest, HandshakeReadsTheUst10lxParameters) {
   EXPECT_EQ(sim.commands_received("SC"), 1U);
   EXPECT_EQ(sim.commands_received("BM"), 1U);
   EXPECT_EQ(sim.commands_received("TM"), 12U);  // TM0, 10 x TM1, TM2
-  client.stop();
-  drain(io_);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, StreamsMdScansOfTheWholeField) {
   LaserSimulator sim(io_, world_, 0);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  std::vector<LaserError> errors;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
-                         [&](const LaserError& e) { errors.push_back(e); });
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 5; }));
-  EXPECT_TRUE(errors.empty());
-  for (std::size_t i = 0; i < scans.size(); ++i) {
-    const LaserScan& scan = scans[i];
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 5; }));
+  EXPECT_TRUE(errors_.empty());
+  for (std::size_t i = 0; i < scans_.size(); ++i) {
+    const LaserScan& scan = scans_[i];
     EXPECT_EQ(scan.scan_seq, i);
     ASSERT_EQ(scan.size(), 1081U);
     EXPECT_EQ(scan.start_step, 0);
@@ -114,11 +114,10 @@ TEST_F(ScipClientTest, StreamsMdScansOfTheWholeField) {
     EXPECT_LT(scan.ranges_mm[180], kMinRangeValueMm);
     EXPECT_TRUE(scan.intensities.empty());
   }
-  // The sensor clock moves forward between scans (no wrap within a test).
-  EXPECT_GT(scans.back().sensor_timestamp_ms, scans.front().sensor_timestamp_ms);
-  EXPECT_GE(scans.back().host_time, scans.front().host_time);
-  client.stop();
-  drain(io_);
+  // The sensor clock moves forward between scans_ (no wrap within a test).
+  EXPECT_GT(scans_.back().sensor_timestamp_ms, scans_.front().sensor_timestamp_ms);
+  EXPECT_GE(scans_.back().host_time, scans_.front().host_time);
+  stop(client);
   EXPECT_EQ(sim.commands_received("QT"), 1U);
   EXPECT_EQ(sim.commands_received("MD"), 1U);
 }
@@ -131,17 +130,15 @@ TEST_F(ScipClientTest, StreamsIntensitiesWithMe) {
   config.end_step = 580;
   config.cluster = 3;
   ScipClient client(io_, config);
-  std::vector<LaserScan> scans;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 2; }));
-  ASSERT_EQ(scans[0].size(), 27U);  // 81 steps in clusters of 3
-  EXPECT_EQ(scans[0].intensities.size(), 27U);
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 2; }));
+  ASSERT_EQ(scans_[0].size(), 27U);  // 81 steps in clusters of 3
+  EXPECT_EQ(scans_[0].intensities.size(), 27U);
   // Cluster 13 covers steps 539..541; its angle is the middle step, straight ahead.
-  EXPECT_NEAR(scans[0].angle_rad(13), 0.0, 1e-9);
-  EXPECT_GT(scans[0].intensities[13], 0U);
+  EXPECT_NEAR(scans_[0].angle_rad(13), 0.0, 1e-9);
+  EXPECT_GT(scans_[0].intensities[13], 0U);
   EXPECT_EQ(sim.commands_received("ME"), 1U);
-  client.stop();
-  drain(io_);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, ReadsASingleScanWithGd) {
@@ -172,8 +169,7 @@ TEST_F(ScipClientTest, ReadsASingleScanWithGd) {
   ASSERT_TRUE(run_until(io_, [&] { return done; }));
   EXPECT_TRUE(scan.has_value());
   EXPECT_EQ(client.connections_established(), 1U);
-  client.stop();
-  drain(io_);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, ReconnectsAfterADroppedConnectionAndResumesStreaming) {
@@ -181,19 +177,15 @@ TEST_F(ScipClientTest, ReconnectsAfterADroppedConnectionAndResumesStreaming) {
   options.drop_after_scans = 3;
   LaserSimulator sim(io_, world_, 0, options);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  std::vector<LaserError> errors;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
-                         [&](const LaserError& e) { errors.push_back(e); });
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 8; }));
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 8; }));
   EXPECT_GE(client.connections_established(), 3U);
   EXPECT_GE(sim.connections_accepted(), 3U);
-  ASSERT_FALSE(errors.empty());
-  EXPECT_EQ(errors.front().kind, LaserErrorKind::kConnectionLost);
+  ASSERT_FALSE(errors_.empty());
+  EXPECT_EQ(errors_.front().kind, LaserErrorKind::kConnectionLost);
   // Sequence numbers continue across connections: consumers see one stream.
-  for (std::size_t i = 0; i < scans.size(); ++i) EXPECT_EQ(scans[i].scan_seq, i);
-  client.stop();
-  drain(io_);
+  for (std::size_t i = 0; i < scans_.size(); ++i) EXPECT_EQ(scans_[i].scan_seq, i);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, AScanWithABadChecksumIsReportedAndSkipped) {
@@ -201,21 +193,18 @@ TEST_F(ScipClientTest, AScanWithABadChecksumIsReportedAndSkipped) {
   options.corrupt_every_scans = 3;
   LaserSimulator sim(io_, world_, 0, options);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  std::vector<LaserError> errors;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
-                         [&](const LaserError& e) { errors.push_back(e); });
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 6; }));
-  ASSERT_GE(errors.size(), 2U);
-  for (const auto& e : errors) {
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 6; }));
+  ASSERT_GE(errors_.size(), 2U);
+  for (const auto& e : errors_) {
     EXPECT_EQ(e.kind, LaserErrorKind::kProtocol);
     EXPECT_NE(e.message.find("checksum_mismatch"), std::string::npos) << e.message;
   }
   // The stream went on over the same connection; every delivered scan is intact.
   EXPECT_EQ(client.connections_established(), 1U);
-  for (const auto& scan : scans) EXPECT_NEAR(static_cast<double>(scan.ranges_mm[540]), 1000.0, 1.0);
-  client.stop();
-  drain(io_);
+  for (const auto& scan : scans_)
+    EXPECT_NEAR(static_cast<double>(scan.ranges_mm[540]), 1000.0, 1.0);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, ASensorThatNeverAnswersTimesOut) {
@@ -226,16 +215,14 @@ TEST_F(ScipClientTest, ASensorThatNeverAnswersTimesOut) {
   config.reconnect = false;
   config.reply_timeout = std::chrono::milliseconds(200);
   ScipClient client(io_, config);
-  std::vector<LaserError> errors;
-  client.start_streaming([](const LaserScan&) { FAIL() << "a mute sensor produced a scan"; },
-                         [&](const LaserError& e) { errors.push_back(e); });
-  ASSERT_TRUE(run_until(io_, [&] { return !errors.empty() && !client.running(); }));
-  ASSERT_EQ(errors.size(), 1U);
-  EXPECT_EQ(errors[0].kind, LaserErrorKind::kTimeout);
-  EXPECT_EQ(errors[0].command, "SCIP2.0");
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return !errors_.empty() && !client.running(); }));
+  ASSERT_EQ(errors_.size(), 1U);
+  EXPECT_EQ(errors_[0].kind, LaserErrorKind::kTimeout);
+  EXPECT_EQ(errors_[0].command, "SCIP2.0");
   EXPECT_EQ(sim.connections_accepted(), 1U);
-  client.stop();
-  drain(io_);
+  stop(client);
+  EXPECT_TRUE(scans_.empty()) << "a mute sensor produced a scan";
 }
 
 TEST_F(ScipClientTest, ARefusedConnectionIsReportedAndRetried) {
@@ -252,12 +239,10 @@ TEST_F(ScipClientTest, ARefusedConnectionIsReportedAndRetried) {
   config.reconnect_max_backoff = std::chrono::milliseconds(10);
   config.max_reconnect_attempts = 2;
   ScipClient client(io_, config);
-  std::vector<LaserError> errors;
-  client.start_streaming([](const LaserScan&) {},
-                         [&](const LaserError& e) { errors.push_back(e); });
+  record_stream(client);
   ASSERT_TRUE(run_until(io_, [&] { return !client.running(); }));
-  ASSERT_EQ(errors.size(), 3U);  // the first attempt and two retries
-  for (const auto& e : errors) EXPECT_EQ(e.kind, LaserErrorKind::kConnectFailed);
+  ASSERT_EQ(errors_.size(), 3U);  // the first attempt and two retries
+  for (const auto& e : errors_) EXPECT_EQ(e.kind, LaserErrorKind::kConnectFailed);
 }
 
 TEST_F(ScipClientTest, AnErrorStatusIsSurfacedWithItsMeaning) {
@@ -266,31 +251,26 @@ TEST_F(ScipClientTest, AnErrorStatusIsSurfacedWithItsMeaning) {
   config.end_step = 1200;  // beyond AMAX
   config.reconnect = false;
   ScipClient client(io_, config);
-  std::vector<LaserError> errors;
-  client.start_streaming([](const LaserScan&) {},
-                         [&](const LaserError& e) { errors.push_back(e); });
+  record_stream(client);
   ASSERT_TRUE(run_until(io_, [&] { return !client.running(); }));
-  ASSERT_EQ(errors.size(), 1U);
-  EXPECT_EQ(errors[0].kind, LaserErrorKind::kSensorStatus);
-  EXPECT_EQ(errors[0].status, "04");
-  EXPECT_NE(errors[0].message.find("end step is out of range"), std::string::npos);
-  client.stop();
-  drain(io_);
+  ASSERT_EQ(errors_.size(), 1U);
+  EXPECT_EQ(errors_[0].kind, LaserErrorKind::kSensorStatus);
+  EXPECT_EQ(errors_[0].status, "04");
+  EXPECT_NE(errors_[0].message.find("end step is out of range"), std::string::npos);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, ASingleScanWhileStreamingIsRefused) {
   LaserSimulator sim(io_, world_, 0);
   ScipClient client(io_, config_for(sim));
-  std::size_t scans = 0;
-  client.start_streaming([&](const LaserScan&) { ++scans; }, [](const LaserError&) {});
-  ASSERT_TRUE(run_until(io_, [&] { return scans >= 1; }));
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return !scans_.empty(); }));
   std::optional<LaserError> error;
   client.read_single_scan(
       [&](const std::optional<LaserScan>&, const std::optional<LaserError>& e) { error = e; });
   ASSERT_TRUE(run_until(io_, [&] { return error.has_value(); }));
   EXPECT_EQ(error->kind, LaserErrorKind::kBusy);
-  client.stop();
-  drain(io_);
+  stop(client);
 }
 
 double ms_between(std::chrono::system_clock::time_point a,
@@ -306,14 +286,12 @@ TEST_F(ScipClientTest, MapsTheSensorClockOntoTheHostClock) {
   options.clock_drift_ppm = 50.0;
   LaserSimulator sim(io_, world_, 0, options);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 40; }));
-  client.stop();
-  drain(io_);
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 40; }));
+  stop(client);
   double worst_ms = 0.0;
   double worst_offset_ms = 0.0;
-  for (const auto& scan : scans) {
+  for (const auto& scan : scans_) {
     ASSERT_TRUE(scan.sensor_time.has_value());
     ASSERT_TRUE(scan.clock_offset_ms.has_value());
     ASSERT_TRUE(scan.clock_drift_ppm.has_value());
@@ -331,7 +309,7 @@ TEST_F(ScipClientTest, MapsTheSensorClockOntoTheHostClock) {
   std::printf(
       "clock mapping over %zu scans: worst |sensor_time - truth| %.3f ms, "
       "worst |offset line - truth| %.3f ms, drift estimate %.1f ppm\n",
-      scans.size(), worst_ms, worst_offset_ms, *scans.back().clock_drift_ppm);
+      scans_.size(), worst_ms, worst_offset_ms, *scans_.back().clock_drift_ppm);
   EXPECT_LT(worst_ms, 5.0);
   EXPECT_LT(worst_offset_ms, 5.0);
 }
@@ -341,14 +319,12 @@ TEST_F(ScipClientTest, UnwrapsTheSensorClockPastTwentyFourBits) {
   options.clock_start_ms = kScipTimestampModulus - 300.0;  // wraps 0.3 s after power-on
   LaserSimulator sim(io_, world_, 0, options);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); }, [](const LaserError&) {});
+  record_stream(client);
   ASSERT_TRUE(run_until(io_, [&] {
-    return !scans.empty() && scans.back().sensor_timestamp_ms < 1000U && scans.size() > 5;
+    return !scans_.empty() && scans_.back().sensor_timestamp_ms < 1000U && scans_.size() > 5;
   }));
-  client.stop();
-  drain(io_);
-  const LaserScan& last = scans.back();
+  stop(client);
+  const LaserScan& last = scans_.back();
   ASSERT_TRUE(last.sensor_time.has_value());
   const auto truth = sim.sensor_clock().host_time_of(kScipTimestampModulus +
                                                      static_cast<double>(last.sensor_timestamp_ms));
@@ -360,20 +336,16 @@ TEST_F(ScipClientTest, ASensorThatRefusesTimeAdjustStillStreams) {
   options.identity.supports_time_adjust = false;
   LaserSimulator sim(io_, world_, 0, options);
   ScipClient client(io_, config_for(sim));
-  std::vector<LaserScan> scans;
-  std::vector<LaserError> errors;
-  client.start_streaming([&](const LaserScan& s) { scans.push_back(s); },
-                         [&](const LaserError& e) { errors.push_back(e); });
-  ASSERT_TRUE(run_until(io_, [&] { return scans.size() >= 3; }));
-  EXPECT_TRUE(errors.empty());
-  for (const auto& scan : scans) {
+  record_stream(client);
+  ASSERT_TRUE(run_until(io_, [&] { return scans_.size() >= 3; }));
+  EXPECT_TRUE(errors_.empty());
+  for (const auto& scan : scans_) {
     EXPECT_FALSE(scan.sensor_time.has_value());
     EXPECT_FALSE(scan.clock_offset_ms.has_value());
     EXPECT_FALSE(scan.clock_drift_ppm.has_value());
   }
   EXPECT_EQ(sim.commands_received("TM"), 1U);  // refused at TM0, not asked again
-  client.stop();
-  drain(io_);
+  stop(client);
 }
 
 TEST_F(ScipClientTest, APeerThatNeverEndsAReplyIsAProtocolError) {
@@ -397,14 +369,12 @@ TEST_F(ScipClientTest, APeerThatNeverEndsAReplyIsAProtocolError) {
   config.port = acceptor.local_endpoint().port();
   config.reconnect = false;
   ScipClient client(io_, config);
-  std::vector<LaserError> errors;
-  client.start_streaming([](const LaserScan&) {},
-                         [&](const LaserError& e) { errors.push_back(e); });
+  record_stream(client);
   ASSERT_TRUE(run_until(io_, [&] { return !client.running(); }));
   writing = false;
-  ASSERT_EQ(errors.size(), 1U);
-  EXPECT_EQ(errors[0].kind, LaserErrorKind::kProtocol);
-  EXPECT_NE(errors[0].message.find("blank line"), std::string::npos) << errors[0].message;
+  ASSERT_EQ(errors_.size(), 1U);
+  EXPECT_EQ(errors_[0].kind, LaserErrorKind::kProtocol);
+  EXPECT_NE(errors_[0].message.find("blank line"), std::string::npos) << errors_[0].message;
   boost::system::error_code ignored;
   peer.close(ignored);
   drain(io_);

@@ -96,11 +96,11 @@ TEST(ScipCodecReply, EncodesAScanReplyByteExact) {
 
 TEST(ScipCodecReply, DecodesAScanReplyByteExact) {
   const auto reply = ScipCodec::parse_reply(kTwoStepGd);
-  ASSERT_TRUE(reply.ok()) << describe(reply.failure());
+  ASSERT_TRUE(reply.has_value()) << describe(reply.error());
   EXPECT_EQ(reply.value().echo, "GD0000000100");
   EXPECT_EQ(reply.value().status, "00");
   const auto scan = ScipCodec::decode_scan(reply.value(), ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok()) << describe(scan.failure());
+  ASSERT_TRUE(scan.has_value()) << describe(scan.error());
   EXPECT_EQ(scan.value().timestamp_ms, 0U);
   EXPECT_EQ(scan.value().ranges_mm, (std::vector<std::uint32_t>{1000, 2000}));
 }
@@ -129,9 +129,9 @@ TEST(ScipCodecReply, SplitsDataIntoSixtyFourCharacterLines) {
   EXPECT_TRUE(lines[54].empty());
 
   const auto reply = ScipCodec::parse_reply(block);
-  ASSERT_TRUE(reply.ok()) << describe(reply.failure());
+  ASSERT_TRUE(reply.has_value()) << describe(reply.error());
   const auto scan = ScipCodec::decode_scan(reply.value(), ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok()) << describe(scan.failure());
+  ASSERT_TRUE(scan.has_value()) << describe(scan.error());
   EXPECT_EQ(scan.value().timestamp_ms, 123456U);
   EXPECT_EQ(scan.value().ranges_mm, ranges);
 }
@@ -144,7 +144,7 @@ TEST(ScipCodecReply, RoundTripsIntensitiesAndTwoCharacterData) {
       ScipCodec::encode_scan_payload(ranges, intensities, ScanEncoding::kThreeCharIntensity));
   const auto me_scan =
       ScipCodec::decode_scan(ScipCodec::parse_reply(me).value(), ScanEncoding::kThreeCharIntensity);
-  ASSERT_TRUE(me_scan.ok()) << describe(me_scan.failure());
+  ASSERT_TRUE(me_scan.has_value()) << describe(me_scan.error());
   EXPECT_EQ(me_scan.value().ranges_mm, ranges);
   EXPECT_EQ(me_scan.value().intensities, intensities);
 
@@ -153,7 +153,7 @@ TEST(ScipCodecReply, RoundTripsIntensitiesAndTwoCharacterData) {
       ScipCodec::encode_scan_payload(ranges, {}, ScanEncoding::kTwoChar));
   const auto ms_scan =
       ScipCodec::decode_scan(ScipCodec::parse_reply(ms).value(), ScanEncoding::kTwoChar);
-  ASSERT_TRUE(ms_scan.ok()) << describe(ms_scan.failure());
+  ASSERT_TRUE(ms_scan.has_value()) << describe(ms_scan.error());
   EXPECT_EQ(ms_scan.value().ranges_mm, ranges);
 }
 
@@ -162,7 +162,7 @@ TEST(ScipCodecReply, TimestampWrapsAtTwentyFourBits) {
       ScipCodec::encode_scan_reply("GD0000000100", "00", kScipTimestampModulus + 5, "0?X0O@");
   const auto scan =
       ScipCodec::decode_scan(ScipCodec::parse_reply(block).value(), ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok());
+  ASSERT_TRUE(scan.has_value());
   EXPECT_EQ(scan.value().timestamp_ms, 5U);
 }
 
@@ -170,28 +170,28 @@ TEST(ScipCodecReply, RejectsACorruptedDataChecksum) {
   std::string block = kTwoStepGd;
   block[block.find("0?X")] = '1';  // content changes, sum does not
   const auto reply = ScipCodec::parse_reply(block);
-  ASSERT_FALSE(reply.ok());
-  EXPECT_EQ(reply.failure().kind, ScipFailureKind::kChecksumMismatch);
-  EXPECT_EQ(reply.failure().line_index, 3U);
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().kind, ScipFailureKind::kChecksumMismatch);
+  EXPECT_EQ(reply.error().line_index, 3U);
 }
 
 TEST(ScipCodecReply, RejectsACorruptedStatusChecksum) {
   const auto reply = ScipCodec::parse_reply("BM\n00Q\n\n");
-  ASSERT_FALSE(reply.ok());
-  EXPECT_EQ(reply.failure().kind, ScipFailureKind::kChecksumMismatch);
-  EXPECT_EQ(reply.failure().line_index, 1U);
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().kind, ScipFailureKind::kChecksumMismatch);
+  EXPECT_EQ(reply.error().line_index, 1U);
 }
 
 TEST(ScipCodecReply, RejectsTruncatedReplies) {
   const std::string block = kTwoStepGd;
   for (std::size_t cut : {block.size() - 1, block.size() - 5, std::size_t{3}}) {
     const auto reply = ScipCodec::parse_reply(std::string_view(block).substr(0, cut));
-    ASSERT_FALSE(reply.ok()) << cut;
-    EXPECT_EQ(reply.failure().kind, ScipFailureKind::kTruncated) << cut;
+    ASSERT_FALSE(reply.has_value()) << cut;
+    EXPECT_EQ(reply.error().kind, ScipFailureKind::kTruncated) << cut;
   }
   const auto no_status = ScipCodec::parse_reply("BM\n\n");
-  ASSERT_FALSE(no_status.ok());
-  EXPECT_EQ(no_status.failure().kind, ScipFailureKind::kMissingStatus);
+  ASSERT_FALSE(no_status.has_value());
+  EXPECT_EQ(no_status.error().kind, ScipFailureKind::kMissingStatus);
 }
 
 TEST(ScipCodecReply, RejectsAScanWithAMissingMiddleLine) {
@@ -209,40 +209,40 @@ TEST(ScipCodecReply, RejectsAScanWithAMissingMiddleLine) {
   std::string damaged;
   for (const auto& line : lines) damaged += line + "\n";
   const auto reply = ScipCodec::parse_reply(damaged);
-  ASSERT_TRUE(reply.ok()) << describe(reply.failure());
+  ASSERT_TRUE(reply.has_value()) << describe(reply.error());
   const auto scan = ScipCodec::decode_scan(reply.value(), ScanEncoding::kThreeChar);
-  ASSERT_FALSE(scan.ok());
-  EXPECT_EQ(scan.failure().kind, ScipFailureKind::kPayloadLength);
+  ASSERT_FALSE(scan.has_value());
+  EXPECT_EQ(scan.error().kind, ScipFailureKind::kPayloadLength);
 }
 
 // Only the SCIP 1.1 switch reply "0" goes without a sum, and it carries no data lines
 // (fuzz/laser/regressions/scip_codec/unsummed-one-char-status-with-data).
 TEST(ScipCodecReply, AcceptsAnUnsummedStatusOnlyForTheScip11Switch) {
   const auto switched = ScipCodec::parse_reply("SCIP2.0\n0\n\n");
-  ASSERT_TRUE(switched.ok());
+  ASSERT_TRUE(switched.has_value());
   EXPECT_EQ(switched.value().status, "0");
   for (const char* block :
        {"GD0000000100\n\xca\n00000\n0?X0O@6\n\n", "BM\nx\n\n", "SCIP2.0\n0\n00000\n\n"}) {
     const auto reply = ScipCodec::parse_reply(block);
-    ASSERT_FALSE(reply.ok()) << block;
-    EXPECT_EQ(reply.failure().kind, ScipFailureKind::kMalformedLine);
+    ASSERT_FALSE(reply.has_value()) << block;
+    EXPECT_EQ(reply.error().kind, ScipFailureKind::kMalformedLine);
   }
 }
 
 TEST(ScipCodecReply, RejectsABadTimestamp) {
   const auto reply = ScipCodec::parse_reply("GD0000000100\n00P\n000@\n\n");  // 3-char stamp
-  ASSERT_TRUE(reply.ok());
+  ASSERT_TRUE(reply.has_value());
   const auto scan = ScipCodec::decode_scan(reply.value(), ScanEncoding::kThreeChar);
-  ASSERT_FALSE(scan.ok());
-  EXPECT_EQ(scan.failure().kind, ScipFailureKind::kBadTimestamp);
+  ASSERT_FALSE(scan.has_value());
+  EXPECT_EQ(scan.error().kind, ScipFailureKind::kBadTimestamp);
 }
 
 TEST(ScipCodecReply, RejectsAnOverlongDataLine) {
   std::string line(65, '0');
   line.push_back(ScipCodec::checksum(line));
   const auto reply = ScipCodec::parse_reply("GD0000000100\n00P\n00000\n" + line + "\n\n");
-  ASSERT_FALSE(reply.ok());
-  EXPECT_EQ(reply.failure().kind, ScipFailureKind::kMalformedLine);
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().kind, ScipFailureKind::kMalformedLine);
 }
 
 TEST(ScipCodecKeyValue, RoundTripsAndParsesPpLines) {
@@ -252,9 +252,9 @@ TEST(ScipCodecKeyValue, RoundTripsAndParsesPpLines) {
   EXPECT_EQ(block.substr(0, 7), "PP\n00P\n");
   EXPECT_NE(block.find("AFRT:540;0\n"), std::string::npos);
   const auto reply = ScipCodec::parse_reply(block, ScipLineFormat::kKeyValue);
-  ASSERT_TRUE(reply.ok()) << describe(reply.failure());
+  ASSERT_TRUE(reply.has_value()) << describe(reply.error());
   const auto values = ScipCodec::parse_key_values(reply.value());
-  ASSERT_TRUE(values.ok());
+  ASSERT_TRUE(values.has_value());
   EXPECT_EQ(values.value().at("MODL"), "UST-10LX");
   EXPECT_EQ(values.value().at("DMIN"), "20");
 }
@@ -262,16 +262,16 @@ TEST(ScipCodecKeyValue, RoundTripsAndParsesPpLines) {
 TEST(ScipCodecKeyValue, RejectsALineWithoutSemicolonOrKey) {
   const auto no_semicolon =
       ScipCodec::parse_reply("PP\n00P\nDMIN:237\n\n", ScipLineFormat::kKeyValue);
-  ASSERT_FALSE(no_semicolon.ok());
-  EXPECT_EQ(no_semicolon.failure().kind, ScipFailureKind::kBadKeyValue);
+  ASSERT_FALSE(no_semicolon.has_value());
+  EXPECT_EQ(no_semicolon.error().kind, ScipFailureKind::kBadKeyValue);
 
   const std::string content = "NOKEY";
   const std::string line = content + ";" + ScipCodec::checksum(content);
   const auto reply = ScipCodec::parse_reply("PP\n00P\n" + line + "\n\n", ScipLineFormat::kKeyValue);
-  ASSERT_TRUE(reply.ok());
+  ASSERT_TRUE(reply.has_value());
   const auto values = ScipCodec::parse_key_values(reply.value());
-  ASSERT_FALSE(values.ok());
-  EXPECT_EQ(values.failure().kind, ScipFailureKind::kBadKeyValue);
+  ASSERT_FALSE(values.has_value());
+  EXPECT_EQ(values.error().kind, ScipFailureKind::kBadKeyValue);
 }
 
 TEST(ScipCodecStatus, DescribesStatusCodes) {
@@ -286,14 +286,14 @@ TEST(ScipCodecTime, DecodesATm1Reply) {
   const std::string block = ScipCodec::encode_time_reply("TM1", 16000000);
   EXPECT_EQ(block, "TM1\n00P\nm2@0" + std::string(1, ScipCodec::checksum("m2@0")) + "\n\n");
   const auto time = ScipCodec::decode_time_reply(ScipCodec::parse_reply(block).value());
-  ASSERT_TRUE(time.ok());
+  ASSERT_TRUE(time.has_value());
   EXPECT_EQ(time.value(), 16000000U);
   const auto refused = ScipCodec::decode_time_reply(ScipCodec::parse_reply("TM1\n04T\n\n").value());
-  EXPECT_FALSE(refused.ok());
+  EXPECT_FALSE(refused.has_value());
   const auto short_time =
       ScipCodec::decode_time_reply(ScipCodec::parse_reply("TM1\n00P\n000@\n\n").value());
-  ASSERT_FALSE(short_time.ok());
-  EXPECT_EQ(short_time.failure().kind, ScipFailureKind::kBadTimestamp);
+  ASSERT_FALSE(short_time.has_value());
+  EXPECT_EQ(short_time.error().kind, ScipFailureKind::kBadTimestamp);
   EXPECT_EQ(ScipCodec::describe_status("TM", "04"), "adjust mode is off when requested for time");
 }
 
@@ -308,6 +308,21 @@ TEST(ScipCodecCommand, ParsesOnlyMeasurementSymbols) {
 TEST(ScipCodecCommand, RejectsSignsInNumericFields) {
   EXPECT_FALSE(ScipCodec::parse_scan_command("MD-00110800100").has_value());
   EXPECT_FALSE(ScipCodec::parse_scan_command("GD+001108001").has_value());
+}
+
+TEST(ScipCodecCommand, SaysWhyALineIsNoMeasurementCommand) {
+  const auto short_md = ScipCodec::parse_scan_command("MD00100750");
+  ASSERT_FALSE(short_md.has_value());
+  EXPECT_EQ(short_md.error().kind, ScipFailureKind::kMalformedLine);
+  EXPECT_EQ(short_md.error().line_index, 0U);
+  EXPECT_EQ(describe(short_md.error()),
+            "malformed_line at line 0: command 'MD00100750' has 8 parameter digits, not 13");
+  const auto vv = ScipCodec::parse_scan_command("VV");
+  ASSERT_FALSE(vv.has_value());
+  EXPECT_NE(vv.error().detail.find("not a measurement command"), std::string::npos);
+  const auto signed_step = ScipCodec::parse_scan_command("GD+001108001");
+  ASSERT_FALSE(signed_step.has_value());
+  EXPECT_NE(signed_step.error().detail.find("not decimal"), std::string::npos);
 }
 
 std::vector<std::string> frame_blocks(ScipReplyFramer& framer, const std::string& bytes,

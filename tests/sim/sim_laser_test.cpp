@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "laser_test_world.hpp"
 #include "relay/laser/scip_codec.hpp"
 #include "relay/sim_laser/laser_simulator.hpp"
 #include "relay/sim_laser/scip_line_framer.hpp"
@@ -31,15 +32,6 @@ using relay::laser::ScanEncoding;
 using relay::laser::ScipCodec;
 using relay::laser::ScipLineFormat;
 using relay::laser::ScipReply;
-using relay::sim_world::Scenario;
-using relay::sim_world::Wall;
-using relay::sim_world::World;
-
-Scenario wall_one_metre_ahead() {
-  Scenario s;
-  s.walls.push_back(Wall{{1.3, -5.0}, {1.3, 5.0}});
-  return s;
-}
 
 class ScipResponderTest : public ::testing::Test {
  protected:
@@ -51,8 +43,8 @@ class ScipResponderTest : public ::testing::Test {
     }
     last_outcome_ = outcome;
     auto parsed = ScipCodec::parse_reply(outcome.reply, format);
-    EXPECT_TRUE(parsed.ok()) << command << ": " << relay::laser::describe(parsed.failure());
-    return parsed.ok() ? parsed.value() : ScipReply{};
+    EXPECT_TRUE(parsed.has_value()) << command << ": " << relay::laser::describe(parsed.error());
+    return parsed.value_or(ScipReply{});
   }
   KeyValues values(const std::string& command) {
     const ScipReply r = reply(command, ScipLineFormat::kKeyValue);
@@ -60,7 +52,7 @@ class ScipResponderTest : public ::testing::Test {
     return ScipCodec::parse_key_values(r).value();
   }
 
-  World world_{wall_one_metre_ahead()};
+  sim_world::World world_{test::wall_one_metre_ahead()};
   ScanSource source_ = [this] { return world_.cast_scan(); };
   ScipResponder responder_;
   ScipResponder::Outcome last_outcome_;
@@ -108,7 +100,7 @@ TEST_F(ScipResponderTest, GdNeedsTheLaserOnAndReturnsTheWorld) {
   const ScipReply gd = reply("GD0000108001");
   ASSERT_EQ(gd.status, "00");
   const auto scan = ScipCodec::decode_scan(gd, ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok());
+  ASSERT_TRUE(scan.has_value());
   EXPECT_EQ(scan.value().timestamp_ms, 1234U);
   ASSERT_EQ(scan.value().ranges_mm.size(), 1081U);
   EXPECT_EQ(scan.value().ranges_mm, world_.cast_scan());
@@ -119,7 +111,7 @@ TEST_F(ScipResponderTest, ClustersKeepTheMinimumValidValue) {
   reply("BM");
   const ScipReply gd = reply("GD0530055003");
   const auto scan = ScipCodec::decode_scan(gd, ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok());
+  ASSERT_TRUE(scan.has_value());
   ASSERT_EQ(scan.value().ranges_mm.size(), 7U);  // 21 steps / 3
   const auto full = world_.cast_scan();
   EXPECT_EQ(scan.value().ranges_mm[3], std::min({full[539], full[540], full[541]}));
@@ -128,10 +120,10 @@ TEST_F(ScipResponderTest, ClustersKeepTheMinimumValidValue) {
 TEST_F(ScipResponderTest, GsAndGeUseTheirEncodings) {
   reply("BM");
   const auto gs = ScipCodec::decode_scan(reply("GS0540054000"), ScanEncoding::kTwoChar);
-  ASSERT_TRUE(gs.ok());
+  ASSERT_TRUE(gs.has_value());
   EXPECT_EQ(gs.value().ranges_mm, (std::vector<std::uint32_t>{1000}));
   const auto ge = ScipCodec::decode_scan(reply("GE0539054100"), ScanEncoding::kThreeCharIntensity);
-  ASSERT_TRUE(ge.ok());
+  ASSERT_TRUE(ge.has_value());
   EXPECT_EQ(ge.value().ranges_mm.size(), 3U);
   EXPECT_EQ(ge.value().intensities.size(), 3U);
 }
@@ -161,11 +153,11 @@ TEST_F(ScipResponderTest, MdIsAcceptedThenStreamsWithRemainingCounts) {
   const auto full = world_.cast_scan();
   const std::string block = responder_.stream_block(request, 2, 77, full);
   const auto parsed = ScipCodec::parse_reply(block);
-  ASSERT_TRUE(parsed.ok());
+  ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed.value().echo, "MD0000108001002;t");
   EXPECT_EQ(parsed.value().status, "99");
   const auto scan = ScipCodec::decode_scan(parsed.value(), ScanEncoding::kThreeChar);
-  ASSERT_TRUE(scan.ok());
+  ASSERT_TRUE(scan.has_value());
   EXPECT_EQ(scan.value().timestamp_ms, 77U);
   EXPECT_EQ(scan.value().ranges_mm, full);
 }
@@ -188,7 +180,7 @@ TEST_F(ScipResponderTest, TimeAdjustModeFollowsTheSpecification) {
   EXPECT_EQ(tm1.echo, "TM1;probe");
   EXPECT_EQ(tm1.status, "00");
   const auto time = ScipCodec::decode_time_reply(tm1);
-  ASSERT_TRUE(time.ok()) << relay::laser::describe(time.failure());
+  ASSERT_TRUE(time.has_value()) << relay::laser::describe(time.error());
   EXPECT_EQ(time.value(), 16000000U);
   for (const char* refused : {"GD0000108001", "MD0000108001000", "BM", "VV", "II", "QT"}) {
     EXPECT_EQ(reply(refused).status, "10") << refused;
@@ -214,7 +206,7 @@ TEST(ScipResponder, ASensorWithoutTimeAdjustAnswersTmAsUnknown) {
   ScipResponder responder(identity);
   for (const char* tm : {"TM0", "TM1", "TM2"}) {
     const auto parsed = ScipCodec::parse_reply(responder.handle(tm, 0).reply);
-    ASSERT_TRUE(parsed.ok());
+    ASSERT_TRUE(parsed.has_value());
     EXPECT_EQ(parsed.value().status, "0E") << tm;
   }
 }
@@ -297,7 +289,7 @@ TEST(ScipLineFramer, AnOverlongLineIsOneBadLineWhateverTheChunking) {
 TEST(ScipResponder, AnOverlongLineIsAnsweredWithItsStatus) {
   ScipResponder responder;
   const auto parsed = ScipCodec::parse_reply(responder.handle_overlong("xxxx").reply);
-  ASSERT_TRUE(parsed.ok());
+  ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed.value().echo, "xxxx");
   EXPECT_EQ(parsed.value().status, "0G");
 }
@@ -368,7 +360,7 @@ class LaserSimulatorTcpTest : public ::testing::Test {
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard_ =
       boost::asio::make_work_guard(io_);
   boost::asio::io_context client_io_;
-  World world_{wall_one_metre_ahead()};
+  sim_world::World world_{test::wall_one_metre_ahead()};
   std::unique_ptr<LaserSimulator> sim_;
   std::thread thread_;
 };
@@ -381,18 +373,18 @@ TEST_F(LaserSimulatorTcpTest, StreamsTheRequestedNumberOfScans) {
   EXPECT_EQ(read_block(socket, buffer), "MD0000108001003\n00P\n\n");
   for (const char* remaining : {"02", "01", "00"}) {
     const auto reply = ScipCodec::parse_reply(read_block(socket, buffer));
-    ASSERT_TRUE(reply.ok()) << relay::laser::describe(reply.failure());
+    ASSERT_TRUE(reply.has_value()) << relay::laser::describe(reply.error());
     EXPECT_EQ(reply.value().echo, std::string("MD00001080010") + remaining);
     EXPECT_EQ(reply.value().status, "99");
     const auto scan = ScipCodec::decode_scan(reply.value(), ScanEncoding::kThreeChar);
-    ASSERT_TRUE(scan.ok());
+    ASSERT_TRUE(scan.has_value());
     EXPECT_EQ(scan.value().ranges_mm.size(), 1081U);
     EXPECT_EQ(scan.value().ranges_mm[540], 1000U);
   }
   // After the last scan the laser is off again and the next command is answered normally.
   boost::asio::write(socket, boost::asio::buffer(std::string("GD0540054000\n")));
   const auto gd = ScipCodec::parse_reply(read_block(socket, buffer));
-  ASSERT_TRUE(gd.ok());
+  ASSERT_TRUE(gd.has_value());
   EXPECT_EQ(gd.value().status, "10");
 }
 
@@ -462,14 +454,14 @@ TEST_F(LaserSimulatorTcpTest, AnOverlongLineGetsItsErrorWhateverTheChunking) {
       }
     }
     const auto first = ScipCodec::parse_reply(read_block(socket, buffer));
-    ASSERT_TRUE(first.ok()) << chunk;
+    ASSERT_TRUE(first.has_value()) << chunk;
     EXPECT_EQ(first.value().status, "0G") << chunk;
     EXPECT_EQ(first.value().echo, junk.substr(0, relay::laser::kScipMaxCommandChars));
     const auto second = ScipCodec::parse_reply(read_block(socket, buffer));
-    ASSERT_TRUE(second.ok()) << chunk;
+    ASSERT_TRUE(second.has_value()) << chunk;
     EXPECT_EQ(second.value().status, "0G") << chunk;
     const auto third = ScipCodec::parse_reply(read_block(socket, buffer));
-    ASSERT_TRUE(third.ok()) << chunk;
+    ASSERT_TRUE(third.has_value()) << chunk;
     EXPECT_EQ(third.value().echo, "BM");
     boost::asio::write(socket, boost::asio::buffer(std::string("QT\n")));  // laser off again
     EXPECT_EQ(read_block(socket, buffer), "QT\n00P\n\n");
@@ -520,7 +512,7 @@ TEST_F(LaserSimulatorTcpTest, ScansKeepTheSensorScheduleAcrossClientsAndRequests
   for (int i = 0; i < 4; ++i) {
     boost::asio::write(first, boost::asio::buffer(std::string("GD0540054000\n")));
     const auto gd = ScipCodec::parse_reply(read_block(first, b1));
-    ASSERT_TRUE(gd.ok());
+    ASSERT_TRUE(gd.has_value());
     ASSERT_EQ(gd.value().status, "00");
     const auto stamp =
         ScipCodec::decode_scan(gd.value(), ScanEncoding::kThreeChar).value().timestamp_ms;

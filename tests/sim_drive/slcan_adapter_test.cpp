@@ -203,8 +203,8 @@ TEST_F(PtyAdapterFixture, RawSerialSessionAndSdoUpload) {
   ASSERT_NE(start, std::string::npos) << text;
   const std::string line = text.substr(start, text.find('\r', start) - start);
   const auto decoded = can::slcan::decode_frame(line);
-  ASSERT_TRUE(decoded.ok()) << line;
-  const auto response = canopen::parse_sdo_response(decoded.value.frame);
+  ASSERT_TRUE(decoded.has_value()) << can::slcan::describe(decoded.error(), line);
+  const auto response = canopen::parse_sdo_response(decoded->frame);
   ASSERT_TRUE(response.has_value());
   EXPECT_EQ(response->kind, canopen::SdoResponse::Kind::kUploadExpedited);
   EXPECT_EQ(response->index, 0x6041);

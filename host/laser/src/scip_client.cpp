@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "relay/laser/coroutine_errors.hpp"
 #include "relay/laser/scip_codec.hpp"
 #include "relay/laser/scip_reply_framer.hpp"
 #include "relay/laser/sensor_clock_estimator.hpp"
@@ -242,7 +243,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
     co_await write(command + "\n", command);
     const std::string block = co_await read_block(command);
     auto parsed = ScipCodec::parse_reply(block, format);
-    if (!parsed) fail(LaserErrorKind::kProtocol, command, describe(parsed.failure()));
+    if (!parsed) fail(LaserErrorKind::kProtocol, command, describe(parsed.error()));
     if (parsed.value().echo != command) {
       fail(LaserErrorKind::kProtocol, command,
            "echo '" + parsed.value().echo + "' does not match the command");
@@ -262,7 +263,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
     const ScipReply reply = co_await transact(command, ScipLineFormat::kKeyValue);
     require_status(reply, {"00"});
     auto values = ScipCodec::parse_key_values(reply);
-    if (!values) fail(LaserErrorKind::kProtocol, command, describe(values.failure()));
+    if (!values) fail(LaserErrorKind::kProtocol, command, describe(values.error()));
     co_return std::move(values).value();
   }
 
@@ -330,7 +331,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
       const auto received = std::chrono::system_clock::now();
       const auto time = ScipCodec::decode_time_reply(reply);
       if (!time) {
-        fail(LaserErrorKind::kProtocol, "TM1", describe(time.failure()), reply.status);
+        fail(LaserErrorKind::kProtocol, "TM1", describe(time.error()), reply.status);
       }
       clock.add_time_sample(unix_ms(sent), unix_ms(received), time.value());
     }
@@ -357,7 +358,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
         config.intensities ? ScanEncoding::kThreeCharIntensity : ScanEncoding::kThreeChar;
     auto payload = ScipCodec::decode_scan(reply, encoding);
     if (!payload) {
-      return LaserError{LaserErrorKind::kProtocol, command, {}, describe(payload.failure())};
+      return LaserError{LaserErrorKind::kProtocol, command, {}, describe(payload.error())};
     }
     if (static_cast<int>(payload.value().ranges_mm.size()) != expected_values()) {
       return LaserError{LaserErrorKind::kProtocol,
@@ -404,7 +405,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
       const std::string block = co_await read_block(command);
       auto parsed = ScipCodec::parse_reply(block, ScipLineFormat::kEncoded);
       if (!parsed) {
-        report(LaserError{LaserErrorKind::kProtocol, command, {}, describe(parsed.failure())});
+        report(LaserError{LaserErrorKind::kProtocol, command, {}, describe(parsed.error())});
         continue;
       }
       const ScipReply& reply = parsed.value();
@@ -502,14 +503,7 @@ struct ScipClient::Impl : std::enable_shared_from_this<Impl> {
 };
 
 namespace {
-void log_if_escaped(std::exception_ptr e) {
-  if (!e) return;
-  try {
-    std::rethrow_exception(e);
-  } catch (const std::exception& ex) {
-    spdlog::error("laser: coroutine ended with an unexpected exception: {}", ex.what());
-  }
-}
+const LogIfEscaped log_if_escaped{"laser"};
 }  // namespace
 
 ScipClient::ScipClient(asio::io_context& io, ScipClientConfig config)

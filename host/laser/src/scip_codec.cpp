@@ -14,8 +14,8 @@ bool is_code_char(char c) {
   return c >= kFirstCode && c <= kLastCode;
 }
 
-ScipFailure failure(ScipFailureKind kind, std::size_t line, std::string detail) {
-  return ScipFailure{kind, line, std::move(detail)};
+Unexpected<ScipFailure> failure(ScipFailureKind kind, std::size_t line, std::string detail) {
+  return Unexpected(ScipFailure{kind, line, std::move(detail)});
 }
 
 std::string fixed_digits(int value, int width) {
@@ -154,12 +154,16 @@ std::string ScipCodec::build_single_scan_command(std::string_view symbol, int st
   return build_command(symbol, parameters, tag);
 }
 
-std::optional<ScanCommandFields> ScipCodec::parse_scan_command(std::string_view line) {
-  if (line.size() < 2) return std::nullopt;
+Expected<ScanCommandFields, ScipFailure> ScipCodec::parse_scan_command(std::string_view line) {
+  const auto malformed = [line](std::string why) {
+    return failure(ScipFailureKind::kMalformedLine, 0,
+                   "command '" + std::string(line) + "' " + std::move(why));
+  };
+  if (line.size() < 2) return malformed("is shorter than a symbol");
   // Only the six measurement commands have these fields (found by fuzz_scip_codec: any two
   // bytes, ';' included, passed for a symbol).
   if ((line[0] != 'M' && line[0] != 'G') || (line[1] != 'D' && line[1] != 'S' && line[1] != 'E')) {
-    return std::nullopt;
+    return malformed("is not a measurement command");
   }
   ScanCommandFields fields;
   fields.symbol = std::string(line.substr(0, 2));
@@ -170,25 +174,29 @@ std::optional<ScanCommandFields> ScipCodec::parse_scan_command(std::string_view 
   }
   const bool multi = fields.symbol[0] == 'M';
   const std::size_t expected = multi ? 13 : 10;
-  if (rest.size() != expected) return std::nullopt;
+  if (rest.size() != expected) {
+    return malformed("has " + std::to_string(rest.size()) + " parameter digits, not " +
+                     std::to_string(expected));
+  }
   const auto start = parse_digits(rest.substr(0, 4));
   const auto end = parse_digits(rest.substr(4, 4));
   const auto cluster = parse_digits(rest.substr(8, 2));
-  if (!start || !end || !cluster) return std::nullopt;
+  if (!start || !end || !cluster) return malformed("has a step or cluster that is not decimal");
   fields.start_step = *start;
   fields.end_step = *end;
   fields.cluster_count = *cluster;
   if (multi) {
     const auto interval = parse_digits(rest.substr(10, 1));
     const auto scans = parse_digits(rest.substr(11, 2));
-    if (!interval || !scans) return std::nullopt;
+    if (!interval || !scans) return malformed("has an interval or scan count that is not decimal");
     fields.scan_interval = *interval;
     fields.number_of_scans = *scans;
   }
   return fields;
 }
 
-ScipResult<ScipReply> ScipCodec::parse_reply(std::string_view block, ScipLineFormat format) {
+Expected<ScipReply, ScipFailure> ScipCodec::parse_reply(std::string_view block,
+                                                        ScipLineFormat format) {
   if (block.size() < 2 || block.substr(block.size() - 2) != "\n\n") {
     return failure(ScipFailureKind::kTruncated, 0,
                    "reply of " + std::to_string(block.size()) + " bytes does not end with LF LF");
@@ -251,7 +259,8 @@ ScipResult<ScipReply> ScipCodec::parse_reply(std::string_view block, ScipLineFor
   return reply;
 }
 
-ScipResult<ScanPayload> ScipCodec::decode_scan(const ScipReply& reply, ScanEncoding encoding) {
+Expected<ScanPayload, ScipFailure> ScipCodec::decode_scan(const ScipReply& reply,
+                                                          ScanEncoding encoding) {
   if (reply.lines.empty()) {
     return failure(ScipFailureKind::kBadTimestamp, 2, "no timestamp line");
   }
@@ -308,7 +317,7 @@ ScipResult<ScanPayload> ScipCodec::decode_scan(const ScipReply& reply, ScanEncod
   return payload;
 }
 
-ScipResult<KeyValues> ScipCodec::parse_key_values(const ScipReply& reply) {
+Expected<KeyValues, ScipFailure> ScipCodec::parse_key_values(const ScipReply& reply) {
   KeyValues values;
   for (std::size_t i = 0; i < reply.lines.size(); ++i) {
     const std::string& line = reply.lines[i];
@@ -321,7 +330,7 @@ ScipResult<KeyValues> ScipCodec::parse_key_values(const ScipReply& reply) {
   return values;
 }
 
-ScipResult<std::uint32_t> ScipCodec::decode_time_reply(const ScipReply& reply) {
+Expected<std::uint32_t, ScipFailure> ScipCodec::decode_time_reply(const ScipReply& reply) {
   if (reply.status != "00") {
     return failure(ScipFailureKind::kMissingStatus, 1,
                    "time reply has status '" + reply.status + "', not 00");

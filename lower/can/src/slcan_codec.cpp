@@ -41,17 +41,13 @@ std::string_view strip_cr(std::string_view line) {
   return line;
 }
 
-template <typename T>
-Decoded<T> failure(DecodeError error, std::size_t offset) {
-  Decoded<T> result;
-  result.error = error;
-  result.error_offset = offset;
-  return result;
+Unexpected<SlcanError> failure(DecodeError code, std::size_t offset) {
+  return Unexpected(SlcanError{code, offset});
 }
 
 // Shared by host-side frame decoding and adapter-side transmit commands.
-Decoded<DecodedFrame> decode_frame_body(std::string_view line, TimestampMode mode) {
-  if (line.empty()) return failure<DecodedFrame>(DecodeError::kEmptyLine, 0);
+Expected<DecodedFrame, SlcanError> decode_frame_body(std::string_view line, TimestampMode mode) {
+  if (line.empty()) return failure(DecodeError::kEmptyLine, 0);
 
   DecodedFrame decoded;
   CanFrame& frame = decoded.frame;
@@ -69,28 +65,26 @@ Decoded<DecodedFrame> decode_frame_body(std::string_view line, TimestampMode mod
       frame.remote = true;
       break;
     default:
-      return failure<DecodedFrame>(DecodeError::kUnknownCommand, 0);
+      return failure(DecodeError::kUnknownCommand, 0);
   }
 
   const std::size_t id_digits = frame.extended ? 8 : 3;
   const std::size_t dlc_offset = 1 + id_digits;
   if (line.size() < dlc_offset + 1) {
-    return failure<DecodedFrame>(DecodeError::kLengthMismatch, line.size());
+    return failure(DecodeError::kLengthMismatch, line.size());
   }
 
   std::size_t bad = 0;
   std::uint32_t id = 0;
-  if (!parse_hex(line, 1, id_digits, id, bad))
-    return failure<DecodedFrame>(DecodeError::kBadHex, bad);
+  if (!parse_hex(line, 1, id_digits, id, bad)) return failure(DecodeError::kBadHex, bad);
   if (id > (frame.extended ? CanFrame::kMaxExtendedId : CanFrame::kMaxStandardId)) {
-    return failure<DecodedFrame>(DecodeError::kIdOutOfRange, 1);
+    return failure(DecodeError::kIdOutOfRange, 1);
   }
   frame.id = id;
 
   std::uint32_t dlc = 0;
-  if (!parse_hex(line, dlc_offset, 1, dlc, bad))
-    return failure<DecodedFrame>(DecodeError::kBadHex, bad);
-  if (dlc > 8) return failure<DecodedFrame>(DecodeError::kDlcTooLarge, dlc_offset);
+  if (!parse_hex(line, dlc_offset, 1, dlc, bad)) return failure(DecodeError::kBadHex, bad);
+  if (dlc > 8) return failure(DecodeError::kDlcTooLarge, dlc_offset);
   frame.dlc = static_cast<std::uint8_t>(dlc);
 
   const std::size_t data_offset = dlc_offset + 1;
@@ -101,35 +95,31 @@ Decoded<DecodedFrame> decode_frame_body(std::string_view line, TimestampMode mod
                          (has_timestamp && mode != TimestampMode::kAbsent);
   if (!length_ok) {
     // Point at the first character that should not be there, or at the end if some are missing.
-    return failure<DecodedFrame>(DecodeError::kLengthMismatch, std::min(line.size(), frame_length));
+    return failure(DecodeError::kLengthMismatch, std::min(line.size(), frame_length));
   }
 
   for (std::size_t i = 0; i < data_digits / 2; ++i) {
     std::uint32_t byte = 0;
     if (!parse_hex(line, data_offset + 2 * i, 2, byte, bad)) {
-      return failure<DecodedFrame>(DecodeError::kBadHex, bad);
+      return failure(DecodeError::kBadHex, bad);
     }
     frame.data[i] = static_cast<std::uint8_t>(byte);
   }
   if (has_timestamp) {
     std::uint32_t timestamp = 0;
     if (!parse_hex(line, frame_length, 4, timestamp, bad)) {
-      return failure<DecodedFrame>(DecodeError::kBadHex, bad);
+      return failure(DecodeError::kBadHex, bad);
     }
     decoded.timestamp_ms = static_cast<std::uint16_t>(timestamp);
   }
 
-  Decoded<DecodedFrame> result;
-  result.value = decoded;
-  return result;
+  return decoded;
 }
 
 }  // namespace
 
 std::string_view to_string(DecodeError error) {
   switch (error) {
-    case DecodeError::kNone:
-      return "no error";
     case DecodeError::kEmptyLine:
       return "empty line";
     case DecodeError::kUnknownCommand:
@@ -150,7 +140,7 @@ std::string_view to_string(DecodeError error) {
   return "unknown decode error";
 }
 
-std::string describe(DecodeError error, std::size_t error_offset, std::string_view line) {
+std::string describe(const SlcanError& error, std::string_view line) {
   std::string printable;
   for (const char c : line) {
     if (c == '\r') {
@@ -164,7 +154,7 @@ std::string describe(DecodeError error, std::size_t error_offset, std::string_vi
       printable.push_back(c);
     }
   }
-  return std::string(to_string(error)) + " at offset " + std::to_string(error_offset) +
+  return std::string(to_string(error.code)) + " at offset " + std::to_string(error.offset) +
          " in line \"" + printable + "\"";
 }
 
@@ -204,7 +194,7 @@ std::string encode_frame(const CanFrame& frame, std::uint16_t timestamp_ms) {
   return line;
 }
 
-Decoded<DecodedFrame> decode_frame(std::string_view line, TimestampMode mode) {
+Expected<DecodedFrame, SlcanError> decode_frame(std::string_view line, TimestampMode mode) {
   return decode_frame_body(strip_cr(line), mode);
 }
 
@@ -270,78 +260,73 @@ void LineSplitter::reset() {
   overflowed_ = false;
 }
 
-Decoded<AdapterReply> parse_adapter_reply(const Line& line, TimestampMode mode) {
-  if (line.too_long) return failure<AdapterReply>(DecodeError::kLineTooLong, kMaxLineLength);
+Expected<AdapterReply, SlcanError> parse_adapter_reply(const Line& line, TimestampMode mode) {
+  if (line.too_long) return failure(DecodeError::kLineTooLong, kMaxLineLength);
   const std::string_view text = line.text;
 
-  Decoded<AdapterReply> result;
-  AdapterReply& reply = result.value;
+  AdapterReply reply;
   if (line.terminator == kError) {
     // A BEL after stray characters still means "error", but the stray text is worth reporting:
     // it is reported here, and the caller still counts the BEL as a reply (slcan::Receiver).
-    if (!text.empty()) return failure<AdapterReply>(DecodeError::kUnknownCommand, 0);
+    if (!text.empty()) return failure(DecodeError::kUnknownCommand, 0);
     reply.kind = AdapterReply::Kind::kError;
-    return result;
+    return reply;
   }
   if (text.empty()) {
     reply.kind = AdapterReply::Kind::kOk;
-    return result;
+    return reply;
   }
   switch (text[0]) {
     case 'z':
     case 'Z':
-      if (text.size() != 1) return failure<AdapterReply>(DecodeError::kBadArgument, 1);
+      if (text.size() != 1) return failure(DecodeError::kBadArgument, 1);
       reply.kind = AdapterReply::Kind::kTransmitAck;
-      return result;
+      return reply;
     case 'V':
     case 'N':
       // Version and serial are 4 characters; the serial may be alphanumeric.
       if (text.size() != 5) {
-        return failure<AdapterReply>(DecodeError::kLengthMismatch,
-                                     std::min<std::size_t>(text.size(), 5));
+        return failure(DecodeError::kLengthMismatch, std::min<std::size_t>(text.size(), 5));
       }
       reply.kind =
           text[0] == 'V' ? AdapterReply::Kind::kVersion : AdapterReply::Kind::kSerialNumber;
       reply.text = text.substr(1);
-      return result;
+      return reply;
     case 'F': {
       if (text.size() != 3) {
-        return failure<AdapterReply>(DecodeError::kLengthMismatch,
-                                     std::min<std::size_t>(text.size(), 3));
+        return failure(DecodeError::kLengthMismatch, std::min<std::size_t>(text.size(), 3));
       }
       std::uint32_t flags = 0;
       std::size_t bad = 0;
-      if (!parse_hex(text, 1, 2, flags, bad))
-        return failure<AdapterReply>(DecodeError::kBadHex, bad);
+      if (!parse_hex(text, 1, 2, flags, bad)) return failure(DecodeError::kBadHex, bad);
       reply.kind = AdapterReply::Kind::kStatusFlags;
       reply.status_flags = static_cast<std::uint8_t>(flags);
-      return result;
+      return reply;
     }
     case 't':
     case 'T':
     case 'r':
     case 'R': {
       const auto frame = decode_frame_body(text, mode);
-      if (!frame) return failure<AdapterReply>(frame.error, frame.error_offset);
+      if (!frame) return Unexpected(frame.error());
       reply.kind = AdapterReply::Kind::kFrame;
-      reply.frame = frame.value;
-      return result;
+      reply.frame = *frame;
+      return reply;
     }
     default:
-      return failure<AdapterReply>(DecodeError::kUnknownCommand, 0);
+      return failure(DecodeError::kUnknownCommand, 0);
   }
 }
 
-Decoded<AdapterCommand> parse_adapter_command(std::string_view line) {
+Expected<AdapterCommand, SlcanError> parse_adapter_command(std::string_view line) {
   line = strip_cr(line);
-  if (line.empty()) return failure<AdapterCommand>(DecodeError::kEmptyLine, 0);
+  if (line.empty()) return failure(DecodeError::kEmptyLine, 0);
 
-  Decoded<AdapterCommand> result;
-  AdapterCommand& command = result.value;
-  const auto single = [&](AdapterCommand::Kind kind) {
-    if (line.size() != 1) return failure<AdapterCommand>(DecodeError::kBadArgument, 1);
+  AdapterCommand command;
+  const auto single = [&](AdapterCommand::Kind kind) -> Expected<AdapterCommand, SlcanError> {
+    if (line.size() != 1) return failure(DecodeError::kBadArgument, 1);
     command.kind = kind;
-    return result;
+    return command;
   };
   switch (line[0]) {
     case 'O':
@@ -358,30 +343,30 @@ Decoded<AdapterCommand> parse_adapter_command(std::string_view line) {
       return single(AdapterCommand::Kind::kStatusFlags);
     case 'S':
       if (line.size() != 2 || line[1] < '0' || line[1] > '8') {
-        return failure<AdapterCommand>(DecodeError::kBadArgument, 1);
+        return failure(DecodeError::kBadArgument, 1);
       }
       command.kind = AdapterCommand::Kind::kSetBitrate;
       command.bitrate_bps = kBitratesBps[static_cast<std::size_t>(line[1] - '0')];
-      return result;
+      return command;
     case 'Z':
       if (line.size() != 2 || (line[1] != '0' && line[1] != '1')) {
-        return failure<AdapterCommand>(DecodeError::kBadArgument, 1);
+        return failure(DecodeError::kBadArgument, 1);
       }
       command.kind = AdapterCommand::Kind::kTimestamps;
       command.timestamps_enabled = line[1] == '1';
-      return result;
+      return command;
     case 't':
     case 'T':
     case 'r':
     case 'R': {
       const auto frame = decode_frame_body(line, TimestampMode::kAbsent);
-      if (!frame) return failure<AdapterCommand>(frame.error, frame.error_offset);
+      if (!frame) return Unexpected(frame.error());
       command.kind = AdapterCommand::Kind::kTransmit;
-      command.frame = frame.value.frame;
-      return result;
+      command.frame = frame->frame;
+      return command;
     }
     default:
-      return failure<AdapterCommand>(DecodeError::kUnknownCommand, 0);
+      return failure(DecodeError::kUnknownCommand, 0);
   }
 }
 

@@ -24,7 +24,7 @@ void Receiver::handle_line(const Line& line, std::vector<ReceiverEvent>& events)
   if (!reply) {
     ReceiverEvent malformed;
     malformed.kind = ReceiverEvent::Kind::kMalformed;
-    malformed.description = describe(reply, line.text);
+    malformed.description = describe(reply.error(), line.text);
     events.push_back(std::move(malformed));
     // Stray characters (line noise, an overlong line) before a BEL are worth reporting, but the
     // BEL is still the adapter's answer to one line: dropping it would shift every later reply
@@ -32,11 +32,11 @@ void Receiver::handle_line(const Line& line, std::vector<ReceiverEvent>& events)
     if (line.terminator == kError) complete_oldest(true, AdapterReply::Kind::kError, {}, events);
     return;
   }
-  switch (reply.value.kind) {
+  switch (reply->kind) {
     case AdapterReply::Kind::kFrame: {
       ReceiverEvent frame;
       frame.kind = ReceiverEvent::Kind::kFrame;
-      frame.frame = reply.value.frame.frame;
+      frame.frame = reply->frame.frame;
       events.push_back(frame);
       return;
     }
@@ -44,7 +44,7 @@ void Receiver::handle_line(const Line& line, std::vector<ReceiverEvent>& events)
       complete_oldest(true, AdapterReply::Kind::kError, {}, events);
       return;
     default:
-      complete_oldest(false, reply.value.kind, line.text, events);
+      complete_oldest(false, reply->kind, line.text, events);
       return;
   }
 }

@@ -31,16 +31,16 @@ std::string SlcanAdapter::handle_line(const slcan::Line& line) {
 
   const auto command = slcan::parse_adapter_command(line.text);
   if (!command) {
-    spdlog::warn("slcan adapter: {}", slcan::describe(command, line.text));
+    spdlog::warn("slcan adapter: {}", slcan::describe(command.error(), line.text));
     return error;
   }
   using Kind = slcan::AdapterCommand::Kind;
-  switch (command.value.kind) {
+  switch (command->kind) {
     case Kind::kOpen:
     case Kind::kListenOnly:
       if (open_) return error;
       open_ = true;
-      listen_only_ = command.value.kind == Kind::kListenOnly;
+      listen_only_ = command->kind == Kind::kListenOnly;
       spdlog::info("slcan adapter: channel open at {} bit/s{}", bitrate_bps_,
                    listen_only_ ? " (listen only)" : "");
       return ok;
@@ -52,11 +52,11 @@ std::string SlcanAdapter::handle_line(const slcan::Line& line) {
       return ok;
     case Kind::kSetBitrate:
       if (open_) return error;  // configuration only while the channel is closed
-      bitrate_bps_ = command.value.bitrate_bps;
+      bitrate_bps_ = command->bitrate_bps;
       return ok;
     case Kind::kTimestamps:
       if (open_) return error;
-      timestamps_ = command.value.timestamps_enabled;
+      timestamps_ = command->timestamps_enabled;
       return ok;
     case Kind::kVersion:
       return slcan::version_reply(config_.hardware_version, config_.software_version);
@@ -67,9 +67,9 @@ std::string SlcanAdapter::handle_line(const slcan::Line& line) {
       return slcan::status_flags_reply(0x00);  // the simulated bus never overruns
     case Kind::kTransmit:
       if (!open_ || listen_only_) return error;
-      if (on_transmit_) on_transmit_(command.value.frame);
+      if (on_transmit_) on_transmit_(command->frame);
       return config_.transmit_ack_z
-                 ? std::string(slcan::transmit_ack_reply(command.value.frame.extended))
+                 ? std::string(slcan::transmit_ack_reply(command->frame.extended))
                  : ok;
   }
   return error;

@@ -14,6 +14,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "relay/laser/coroutine_errors.hpp"
 #include "relay/sim_laser/scip_line_framer.hpp"
 
 namespace relay::sim_laser {
@@ -23,14 +24,7 @@ using asio::awaitable;
 using asio::ip::tcp;
 
 namespace {
-void log_if_escaped(std::exception_ptr e) {
-  if (!e) return;
-  try {
-    std::rethrow_exception(e);
-  } catch (const std::exception& ex) {
-    spdlog::error("sim-laser: coroutine ended with an unexpected exception: {}", ex.what());
-  }
-}
+const relay::laser::LogIfEscaped log_if_escaped{"sim-laser"};
 }  // namespace
 
 struct Session;

@@ -9,7 +9,8 @@
 #include <string_view>
 #include <vector>
 
-#include "relay/laser/scip_result.hpp"
+#include "relay/expected.hpp"
+#include "relay/laser/scip_failure.hpp"
 
 namespace relay::laser {
 
@@ -100,19 +101,21 @@ class ScipCodec {
   static std::string build_single_scan_command(std::string_view symbol, int start_step,
                                                int end_step, int cluster_count,
                                                std::string_view tag = {});
-  // Parses an echoed (or received) measurement command line, without LF.
-  static std::optional<ScanCommandFields> parse_scan_command(std::string_view line);
+  // Parses an echoed (or received) measurement command line, without LF. Fails (kMalformedLine,
+  // line 0) for another command, a wrong parameter count or a parameter that is not decimal.
+  static Expected<ScanCommandFields, ScipFailure> parse_scan_command(std::string_view line);
 
   // --- replies (sensor -> host) ---------------------------------------------------------------
   // `block` is one whole reply including the terminating blank line.
-  static ScipResult<ScipReply> parse_reply(std::string_view block,
-                                           ScipLineFormat format = ScipLineFormat::kEncoded);
-  static ScipResult<ScanPayload> decode_scan(const ScipReply& reply, ScanEncoding encoding);
-  static ScipResult<KeyValues> parse_key_values(const ScipReply& reply);
+  static Expected<ScipReply, ScipFailure> parse_reply(
+      std::string_view block, ScipLineFormat format = ScipLineFormat::kEncoded);
+  static Expected<ScanPayload, ScipFailure> decode_scan(const ScipReply& reply,
+                                                        ScanEncoding encoding);
+  static Expected<KeyValues, ScipFailure> parse_key_values(const ScipReply& reply);
 
   // TM1 answer (C-42-03320B section 8.6): echo, "00", the sensor's time as one 4-character line.
   // Fails for another status, a missing time line or one that is not 4 encoded characters.
-  static ScipResult<std::uint32_t> decode_time_reply(const ScipReply& reply);
+  static Expected<std::uint32_t, ScipFailure> decode_time_reply(const ScipReply& reply);
 
   // Encoding side, used by the simulator.
   static std::string encode_time_reply(std::string_view echo, std::uint32_t timestamp_ms);

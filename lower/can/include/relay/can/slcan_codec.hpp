@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "relay/can/can_frame.hpp"
+#include "relay/expected.hpp"
 
 namespace relay::can::slcan {
 
@@ -30,7 +31,6 @@ inline constexpr char kError = '\a';
 inline constexpr std::size_t kMaxLineLength = 30;
 
 enum class DecodeError : std::uint8_t {
-  kNone,
   kEmptyLine,       // a frame or command was expected, the line is empty
   kUnknownCommand,  // first character is not a known command/reply
   kBadHex,          // a character that must be a hex digit is not
@@ -43,23 +43,16 @@ enum class DecodeError : std::uint8_t {
 
 std::string_view to_string(DecodeError error);
 
-// Minimal result type for the hot path: the value is meaningful only when ok().
-template <typename T>
-struct Decoded {
-  T value{};
-  DecodeError error = DecodeError::kNone;
-  std::size_t error_offset = 0;  // index into the line of the offending character
-
-  bool ok() const { return error == DecodeError::kNone; }
-  explicit operator bool() const { return ok(); }
+// Why a line was rejected and where: a code and an offset, no text, so that a result on the CAN
+// loop's hot path is an Expected<T, SlcanError> on the stack and costs no allocation per frame.
+// The text is made only by describe(), for logs.
+struct SlcanError {
+  DecodeError code = DecodeError::kUnknownCommand;
+  std::size_t offset = 0;  // index into the line of the offending character
 };
 
 // "bad hex digit at offset 5 in line \"t60G8...\"": for logs and on_error, never on the hot path.
-std::string describe(DecodeError error, std::size_t error_offset, std::string_view line);
-template <typename T>
-std::string describe(const Decoded<T>& result, std::string_view line) {
-  return describe(result.error, result.error_offset, line);
-}
+std::string describe(const SlcanError& error, std::string_view line);
 
 // ---- Bitrates (Sn) ----------------------------------------------------------------------------
 
@@ -92,8 +85,8 @@ enum class TimestampMode : std::uint8_t {
 };
 
 // Decodes one t/T/r/R line; a trailing '\r' is tolerated. Hex digits are accepted in either case.
-Decoded<DecodedFrame> decode_frame(std::string_view line,
-                                   TimestampMode mode = TimestampMode::kAuto);
+Expected<DecodedFrame, SlcanError> decode_frame(std::string_view line,
+                                                TimestampMode mode = TimestampMode::kAuto);
 
 // ---- Host -> adapter commands -----------------------------------------------------------------
 
@@ -162,8 +155,8 @@ struct AdapterReply {
 // Host side: classify one line received from the adapter. A BEL-terminated line with text
 // before the BEL (or an overlong one) is an error about that text; the BEL itself is still one
 // reply to attribute, which slcan::Receiver does.
-Decoded<AdapterReply> parse_adapter_reply(const Line& line,
-                                          TimestampMode mode = TimestampMode::kAuto);
+Expected<AdapterReply, SlcanError> parse_adapter_reply(const Line& line,
+                                                       TimestampMode mode = TimestampMode::kAuto);
 
 // What the host asked the adapter to do, classified (adapter side).
 struct AdapterCommand {
@@ -186,6 +179,6 @@ struct AdapterCommand {
 
 // Adapter side: parse one '\r'-terminated line received from the host (terminator excluded,
 // tolerated if present). Timestamps never appear in this direction.
-Decoded<AdapterCommand> parse_adapter_command(std::string_view line);
+Expected<AdapterCommand, SlcanError> parse_adapter_command(std::string_view line);
 
 }  // namespace relay::can::slcan

@@ -1,9 +1,8 @@
 #pragma once
 
 #include <cstddef>
-#include <optional>
 #include <string>
-#include <utility>
+#include <string_view>
 
 namespace relay::laser {
 
@@ -29,25 +28,5 @@ struct ScipFailure {
 
 std::string_view to_string(ScipFailureKind kind);
 std::string describe(const ScipFailure& failure);
-
-// Either a value or the reason there is none; a small stand-in for std::expected (C++23).
-template <typename T>
-class ScipResult {
- public:
-  ScipResult(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
-  ScipResult(ScipFailure failure)                    // NOLINT(google-explicit-constructor)
-      : failure_(std::move(failure)) {}
-
-  bool ok() const { return value_.has_value(); }
-  explicit operator bool() const { return ok(); }
-  const T& value() const& { return *value_; }
-  T& value() & { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  const ScipFailure& failure() const { return failure_; }
-
- private:
-  std::optional<T> value_;
-  ScipFailure failure_;
-};
 
 }  // namespace relay::laser
