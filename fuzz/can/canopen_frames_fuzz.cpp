@@ -1,6 +1,7 @@
 // The CANopen side of the bus on hostile frames: every CiA 301/402 decoder, the master's
-// per-drive state machine (Cia402Drive: SDO client, NMT, heartbeat, TPDO1, EMCY) and the drive
-// simulator's SDO server and mapped RPDO (SimulatedDrive), plus the SocketCAN frame conversion.
+// per-drive state machine (Cia402StateMachine: SDO client, NMT, heartbeat, TPDO1, EMCY) and the
+// drive simulator's SDO server and mapped RPDO (SimulatedDrive), plus the SocketCAN frame
+// conversion.
 //
 // Input: a sequence of operations, each one byte then its operands (ByteReader: values are raw
 // bytes, doubles included, so NaN and extremes occur):
@@ -12,14 +13,15 @@
 //   7 the master's queued frames go to the simulator and the simulator's back to the master,
 //     so that cooperating and hostile traffic mix
 //   8 a kernel struct can_frame (can_id, len, data) through from_socketcan_frame
-//   9 real time passes (1.1 ms, once per input): the master's 1 ms SDO/state timeouts fire
+//   9 the master's clock advances (0..7 ms from the input): its 1 ms SDO/state timeouts and
+//     2 ms heartbeat timeout fire (fake time, as for the simulator: no sleeping)
 // Asserted: no crash, decoders round-trip through their encoders, the master only ever sends
 // well-formed frames of its own node, targets are refused unless enabled and finite, every
-// completion runs at most once, the simulator's mapping stays within a PDO.
+// completion runs at most once, nothing the master waits for is overdue after its tick, the
+// simulator's mapping stays within a PDO.
 
 #include <spdlog/spdlog.h>
 
-#include <boost/asio/io_context.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -29,13 +31,12 @@
 #include <limits>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "relay/can/can_transport.hpp"
 #include "relay/can/socketcan_frame.hpp"
 #include "relay/canopen/cia402.hpp"
-#include "relay/canopen/cia402_drive.hpp"
+#include "relay/canopen/cia402_state_machine.hpp"
 #include "relay/canopen/cob_id.hpp"
 #include "relay/canopen/emcy.hpp"
 #include "relay/canopen/nmt.hpp"
@@ -235,7 +236,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   ByteReader in(data, size);
-  boost::asio::io_context io;
   RecordingTransport transport;
   co::DriveConfig config;
   config.sdo_timeout = std::chrono::milliseconds(1);
@@ -247,7 +247,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   config.reset_communication = in.take_bool();
   config.invert_direction = in.take_bool();
   config.heartbeat_consumer_node_id = in.take_bool() ? 127 : 0;
-  co::Cia402Drive drive(io, transport, kNode, config);
+  co::Cia402StateMachine drive(kNode, config,
+                               [&transport](const CanFrame& frame) { transport.send(frame); });
+  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(2);
 
   // Per call of bring_up/fault_reset: how often its completion ran.
   std::vector<std::shared_ptr<int>> completions;
@@ -265,12 +267,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   std::optional<CanFrame> last_request;  // the master's last SDO request
   std::size_t checked_sent = 0;
-  int waits = 0;
   const auto deliver_to_master = [&](const CanFrame& frame) {
-    const bool ours = drive.handle_frame(frame);
+    const bool ours = drive.handle_frame(frame, now);
     if (ours) RELAY_FUZZ_CHECK(!frame.extended);
-    io.poll();
-    io.restart();
   };
 
   while (!in.empty()) {
@@ -329,8 +328,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
       case 5: {
         const auto command = in.take<std::uint8_t>() % 5;
-        if (command == 0) drive.bring_up(completion());
-        if (command == 1) drive.fault_reset(completion());
+        if (command == 0) drive.bring_up(now, completion());
+        if (command == 1) drive.fault_reset(now, completion());
         if (command == 2) {
           const auto rpm = in.take<double>();
           const bool enabled = drive.phase() == co::DrivePhase::kEnabled;
@@ -351,8 +350,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         }
         if (command == 3) drive.stop();
         if (command == 4) drive.quick_stop();
-        io.poll();
-        io.restart();
         break;
       }
       case 6:
@@ -375,13 +372,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 8:
         check_socketcan(in);
         break;
-      case 9:
-        if (waits++ < 1) {
-          std::this_thread::sleep_for(std::chrono::microseconds(1100));
-          io.poll();
-          io.restart();
-        }
+      case 9: {
+        now += std::chrono::milliseconds(in.take<std::uint8_t>() % 8);
+        drive.tick(now);
+        const auto next = drive.deadline();
+        RELAY_FUZZ_CHECK(!next || *next > now);
         break;
+      }
     }
 
     // What the master sent since the last look: its own node's NMT, SDO requests, RPDO1.

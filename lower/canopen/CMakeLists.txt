@@ -1,12 +1,18 @@
-# CANopen master for CiA 402 drives: pure CiA 301/402 frame codecs plus the stateful
-# Cia402Drive / DriveBus controller on a boost::asio::io_context.
+# CANopen master for CiA 402 drives: pure CiA 301/402 frame codecs, the master's services
+# (SdoClient, HeartbeatConsumer, EmcyHandler, Cia402StateMachine; time passed in, no timers) and
+# Cia402Drive / DriveBus, which run them on a boost::asio::io_context.
 add_library(relay_canopen
+  src/frame_error.cpp
   src/nmt.cpp
   src/sdo.cpp
   src/emcy.cpp
   src/pdo.cpp
   src/cia402.cpp
   src/drive_status.cpp
+  src/sdo_client.cpp
+  src/heartbeat_consumer.cpp
+  src/emcy_handler.cpp
+  src/cia402_state_machine.cpp
   src/cia402_drive.cpp
   src/drive_bus.cpp
 )

@@ -3,6 +3,7 @@
 #include <initializer_list>
 #include <stdexcept>
 
+#include "can_frames.hpp"
 #include "relay/canopen/cia402.hpp"
 #include "relay/canopen/cob_id.hpp"
 #include "relay/canopen/emcy.hpp"
@@ -13,13 +14,26 @@
 namespace relay::canopen {
 namespace {
 
+// The encoders and decoders are checked against bytes written out by hand from CiA 301, never
+// against themselves (see can_frames.hpp).
 can::CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  can::CanFrame result;
-  result.id = id;
-  result.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (std::uint8_t byte : bytes) result.data[i++] = byte;
-  return result;
+  return relay::test::data_frame(id, bytes);
+}
+
+// A server response of this kind addressed to node:index:subindex.
+void expect_response(const FrameResult<SdoResponse>& response, SdoResponse::Kind kind,
+                     std::uint8_t node, std::uint16_t index, std::uint8_t subindex) {
+  ASSERT_TRUE(response.has_value()) << to_string(response.error());
+  EXPECT_EQ(response->kind, kind);
+  EXPECT_EQ(response->node_id, node);
+  EXPECT_EQ(response->index, index);
+  EXPECT_EQ(response->subindex, subindex);
+}
+
+template <typename T>
+FrameError error_of(const FrameResult<T>& result) {
+  EXPECT_FALSE(result.has_value());
+  return result.has_value() ? FrameError{} : result.error();
 }
 
 // ---- NMT / SYNC / heartbeat -------------------------------------------------------------
@@ -37,10 +51,12 @@ TEST(Nmt, ParseRoundTripsAndRejectsGarbage) {
   ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed->command, NmtCommand::kResetCommunication);
   EXPECT_EQ(parsed->node_id, 5);
-  EXPECT_FALSE(parse_nmt(frame(0x000, {0x03, 0x01})).has_value());  // unknown cs
-  EXPECT_FALSE(parse_nmt(frame(0x000, {0x01})).has_value());        // short
-  EXPECT_FALSE(parse_nmt(frame(0x001, {0x01, 0x01})).has_value());  // not COB-ID 0
-  EXPECT_FALSE(parse_nmt(frame(0x000, {0x01, 0x80})).has_value());  // node 128
+  EXPECT_EQ(error_of(parse_nmt(frame(0x000, {0x03, 0x01}))), FrameError::kBadCommand);
+  EXPECT_EQ(error_of(parse_nmt(frame(0x000, {0x01}))), FrameError::kWrongLength);
+  EXPECT_EQ(error_of(parse_nmt(frame(0x001, {0x01, 0x01}))), FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_nmt(frame(0x000, {0x01, 0x80}))), FrameError::kNodeIdOutOfRange);
+  EXPECT_EQ(error_of(parse_nmt(relay::test::as_remote(frame(0x000, {0x01, 0x01})))),
+            FrameError::kRemoteFrame);
   EXPECT_THROW(make_nmt(NmtCommand::kStart, 128), std::invalid_argument);
 }
 
@@ -60,10 +76,10 @@ TEST(Heartbeat, ParseMasksToggleBitAndRejectsUnknown) {
   ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed->node_id, 4);
   EXPECT_EQ(parsed->state, NmtState::kOperational);
-  EXPECT_FALSE(parse_heartbeat(frame(0x704, {0x06})).has_value());
-  EXPECT_FALSE(parse_heartbeat(frame(0x700, {0x05})).has_value());
-  EXPECT_FALSE(parse_heartbeat(frame(0x704, {0x05, 0x00})).has_value());
-  EXPECT_FALSE(parse_heartbeat(frame(0x604, {0x05})).has_value());
+  EXPECT_EQ(error_of(parse_heartbeat(frame(0x704, {0x06}))), FrameError::kUnknownState);
+  EXPECT_EQ(error_of(parse_heartbeat(frame(0x700, {0x05}))), FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_heartbeat(frame(0x704, {0x05, 0x00}))), FrameError::kWrongLength);
+  EXPECT_EQ(error_of(parse_heartbeat(frame(0x604, {0x05}))), FrameError::kWrongCobId);
   EXPECT_THROW(make_heartbeat(0, NmtState::kBootUp), std::invalid_argument);
 }
 
@@ -112,13 +128,9 @@ TEST(Sdo, UploadRequestIsByteExact) {
 }
 
 TEST(Sdo, ParsesDownloadAck) {
-  const auto response =
-      parse_sdo_response(frame(0x581, {0x60, 0x60, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}));
-  ASSERT_TRUE(response.has_value());
-  EXPECT_EQ(response->kind, SdoResponse::Kind::kDownloadAck);
-  EXPECT_EQ(response->node_id, 1);
-  EXPECT_EQ(response->index, 0x6060);
-  EXPECT_EQ(response->subindex, 0);
+  expect_response(
+      parse_sdo_response(frame(0x581, {0x60, 0x60, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00})),
+      SdoResponse::Kind::kDownloadAck, 1, 0x6060, 0);
 }
 
 TEST(Sdo, ParsesExpeditedUploadRepliesOfEverySize) {
@@ -150,11 +162,7 @@ TEST(Sdo, ParsesExpeditedUploadRepliesOfEverySize) {
 TEST(Sdo, ParsesAbortWithCodeAndName) {
   const auto response =
       parse_sdo_response(frame(0x583, {0x80, 0x99, 0x20, 0x01, 0x00, 0x00, 0x02, 0x06}));
-  ASSERT_TRUE(response.has_value());
-  EXPECT_EQ(response->kind, SdoResponse::Kind::kAbort);
-  EXPECT_EQ(response->node_id, 3);
-  EXPECT_EQ(response->index, 0x2099);
-  EXPECT_EQ(response->subindex, 1);
+  expect_response(response, SdoResponse::Kind::kAbort, 3, 0x2099, 1);
   EXPECT_EQ(response->abort_code, sdo_abort::kObjectDoesNotExist);
   EXPECT_EQ(sdo_abort_description(0x06020000), "object does not exist in the object dictionary");
   EXPECT_EQ(sdo_abort_description(0x06090011), "sub-index does not exist");
@@ -164,13 +172,20 @@ TEST(Sdo, ParsesAbortWithCodeAndName) {
 }
 
 TEST(Sdo, RejectsWhatIsNotAServerResponse) {
-  EXPECT_FALSE(parse_sdo_response(frame(0x601, {0x60, 0, 0, 0, 0, 0, 0, 0})).has_value());
-  EXPECT_FALSE(parse_sdo_response(frame(0x581, {0x60, 0, 0, 0})).has_value());
-  EXPECT_FALSE(parse_sdo_response(frame(0x580, {0x60, 0, 0, 0, 0, 0, 0, 0})).has_value());
-  EXPECT_FALSE(parse_sdo_response(frame(0x581, {0x00, 0, 0, 0, 0, 0, 0, 0})).has_value());
-  can::CanFrame remote = frame(0x581, {0x60, 0, 0, 0, 0, 0, 0, 0});
-  remote.remote = true;
-  EXPECT_FALSE(parse_sdo_response(remote).has_value());
+  EXPECT_EQ(error_of(parse_sdo_response(frame(0x601, {0x60, 0, 0, 0, 0, 0, 0, 0}))),
+            FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_sdo_response(frame(0x581, {0x60, 0, 0, 0}))), FrameError::kWrongLength);
+  EXPECT_EQ(error_of(parse_sdo_response(frame(0x580, {0x60, 0, 0, 0, 0, 0, 0, 0}))),
+            FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_sdo_response(frame(0x581, {0x00, 0, 0, 0, 0, 0, 0, 0}))),
+            FrameError::kBadCommand);
+  EXPECT_EQ(error_of(parse_sdo_response(
+                relay::test::as_remote(frame(0x581, {0x60, 0, 0, 0, 0, 0, 0, 0})))),
+            FrameError::kRemoteFrame);
+  can::CanFrame extended = frame(0x581, {0x60, 0, 0, 0, 0, 0, 0, 0});
+  extended.extended = true;
+  EXPECT_EQ(error_of(parse_sdo_response(extended)), FrameError::kExtendedId);
+  EXPECT_EQ(to_string(FrameError::kWrongLength), "wrong data length");
 }
 
 TEST(Sdo, ServerSideBuildersMatchClientParsers) {
@@ -211,8 +226,9 @@ TEST(Emcy, LayoutIsCodeRegisterManufacturer) {
   EXPECT_EQ(parsed->error_register, 0x05);
   EXPECT_EQ(parsed->manufacturer[4], 5);
   EXPECT_FALSE(parsed->is_error_reset());
-  EXPECT_FALSE(parse_emcy(frame(0x080, {0, 0, 0, 0, 0, 0, 0, 0})).has_value());  // SYNC
-  EXPECT_FALSE(parse_emcy(frame(0x083, {0x10, 0x32})).has_value());
+  EXPECT_EQ(error_of(parse_emcy(frame(0x080, {0, 0, 0, 0, 0, 0, 0, 0}))),  // SYNC
+            FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_emcy(frame(0x083, {0x10, 0x32}))), FrameError::kWrongLength);
 }
 
 TEST(Emcy, DescriptionsExactThenByClass) {
@@ -295,7 +311,7 @@ TEST(Pdo, Rpdo1IsControlwordThenTargetVelocity) {
   ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed->controlword, 0x0006);
   EXPECT_EQ(parsed->target_velocity, -1000);
-  EXPECT_FALSE(parse_rpdo1(frame(0x202, {0x06, 0x00})).has_value());
+  EXPECT_EQ(error_of(parse_rpdo1(frame(0x202, {0x06, 0x00}))), FrameError::kWrongLength);
 }
 
 TEST(Pdo, Tpdo1IsStatuswordThenVelocityActual) {
@@ -304,8 +320,9 @@ TEST(Pdo, Tpdo1IsStatuswordThenVelocityActual) {
   ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(parsed->statusword, 0x1627);
   EXPECT_EQ(parsed->velocity_actual, 1000);
-  EXPECT_FALSE(parse_tpdo1(frame(0x283, {0x27, 0x16, 0xE8, 0x03, 0x00, 0x00})).has_value());
-  EXPECT_FALSE(parse_tpdo1(frame(0x183, {0x27, 0x16})).has_value());
+  EXPECT_EQ(error_of(parse_tpdo1(frame(0x283, {0x27, 0x16, 0xE8, 0x03, 0x00, 0x00}))),
+            FrameError::kWrongCobId);
+  EXPECT_EQ(error_of(parse_tpdo1(frame(0x183, {0x27, 0x16}))), FrameError::kWrongLength);
 }
 
 TEST(Pdo, MappingProcedureFollowsCia301Order) {
@@ -332,6 +349,37 @@ TEST(CobId, NodeOfFunctionCode) {
   EXPECT_FALSE(node_of(0x600, cob::kSdoTx).has_value());
   EXPECT_EQ(node_of(0x081, cob::kEmcy), 1);
   EXPECT_FALSE(node_of(0x080, cob::kEmcy).has_value());
+}
+
+}  // namespace
+}  // namespace relay::canopen
+
+namespace relay::canopen {
+namespace {
+
+// The test builders of can_frames.hpp: the production-backed ones (frames::) agree with the
+// hand-written CiA 301 layouts (wire::), so a test using either builds the same bytes.
+TEST(TestFrameBuilders, ProductionBackedBuildersMatchTheCia301Oracle) {
+  namespace frames = relay::test::frames;
+  namespace wire = relay::test::wire;
+  for (std::uint8_t size = 1; size <= 4; ++size) {
+    const std::uint32_t value = 0x89ABCDEFu & (size == 4 ? 0xFFFFFFFFu : (1u << (8 * size)) - 1);
+    EXPECT_EQ(frames::sdo_upload_reply(5, 0x6041, 0, value, size),
+              wire::sdo_upload_reply(5, 0x6041, 0, value, size))
+        << int(size);
+    EXPECT_EQ(frames::sdo_download(5, 0x6083, 1, value, size),
+              wire::sdo_download(5, 0x6083, 1, value, size))
+        << int(size);
+  }
+  EXPECT_EQ(frames::sdo_download_ack(5, 0x6040, 0), wire::sdo_download_ack(5, 0x6040, 0));
+  EXPECT_EQ(frames::sdo_abort(5, 0x6060, 0, 0x06090030), wire::sdo_abort(5, 0x6060, 0, 0x06090030));
+  EXPECT_EQ(frames::sdo_upload_request(5, 0x603F, 0), wire::sdo_upload_request(5, 0x603F, 0));
+  EXPECT_EQ(frames::heartbeat(5, NmtState::kOperational), wire::heartbeat(5, 0x05));
+  EXPECT_EQ(frames::boot_up(5), wire::heartbeat(5, 0x00));
+  EXPECT_EQ(frames::nmt(NmtCommand::kResetCommunication, 5), wire::nmt(0x82, 5));
+  EXPECT_EQ(frames::emcy(5, 0x2310, 0x03), wire::emcy(5, 0x2310, 0x03));
+  EXPECT_EQ(frames::tpdo1(5, 0x0627, -1000), wire::word_plus_velocity(0x185, 0x0627, -1000));
+  EXPECT_EQ(frames::rpdo1(5, 0x000F, 1000), wire::word_plus_velocity(0x205, 0x000F, 1000));
 }
 
 }  // namespace

@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <initializer_list>
 #include <limits>
 #include <optional>
 
+#include "can_frames.hpp"
 #include "loopback_transport.hpp"
 #include "relay/canopen/cob_id.hpp"
 #include "relay/canopen/sdo.hpp"
@@ -20,6 +20,7 @@
 namespace relay::canopen {
 namespace {
 
+using relay::test::data_frame;
 using relay::test::run_for;
 using relay::test::run_until;
 using sim_drive::DriveSimulator;
@@ -47,12 +48,14 @@ DriveBusConfig fast_bus_config() {
   return config;
 }
 
-can::CanFrame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  can::CanFrame frame;
-  frame.id = id;
-  frame.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::copy(bytes.begin(), bytes.end(), frame.data.begin());
-  return frame;
+// Constructs (and destroys) a DriveBus with the default configuration as edited.
+template <typename Edit>
+void construct_bus(Edit edit) {
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
+  DriveBusConfig config;
+  edit(config);
+  DriveBus bus(io, loop.master(), config);
 }
 
 // Index in the bus log of the first frame the master sent with this COB-ID, or the log size.
@@ -452,13 +455,13 @@ TEST_F(DriveBusTest, MasterHeartbeatRunsFromOpenAndDrivesConsumeIt) {
   // Heartbeat of node 127, one byte "operational".
   const auto beats = loop_.sent_by_master(cob::kHeartbeat + master);
   ASSERT_FALSE(beats.empty());
-  for (const auto& beat : beats) EXPECT_EQ(beat, frame_of(0x77F, {0x05}));
+  for (const auto& beat : beats) EXPECT_EQ(beat, data_frame(0x77F, {0x05}));
 
   for (std::uint8_t node : simulator_->node_ids()) {
     // 0x1016:01 = producer node 0x7F in bits 16-23, 600 ms (0x0258) in bits 0-15: expedited
     // download of 4 bytes (0x23), index little-endian, then the value little-endian.
     const can::CanFrame consumer_write =
-        frame_of(cob::kSdoRx + node, {0x23, 0x16, 0x10, 0x01, 0x58, 0x02, 0x7F, 0x00});
+        data_frame(cob::kSdoRx + node, {0x23, 0x16, 0x10, 0x01, 0x58, 0x02, 0x7F, 0x00});
     const std::size_t write_at = first_sent_by_master(
         loop_, cob::kSdoRx + node, [&](const can::CanFrame& f) { return f == consumer_write; });
     ASSERT_LT(write_at, loop_.log().size()) << "no 0x1016:01 write to node " << int(node);
@@ -515,7 +518,7 @@ TEST_F(DriveBusTest, DrivesBrakeToStandstillWhenTheMasterDiesWithoutStop) {
     std::size_t emcys = 0;
     for (const auto& record : loop_.log()) {
       if (record.frame.id == cob::kEmcy + node) {
-        EXPECT_EQ(record.frame, frame_of(cob::kEmcy + node, {0x30, 0x81, 0x11, 0, 0, 0, 0, 0}));
+        EXPECT_EQ(record.frame, data_frame(cob::kEmcy + node, {0x30, 0x81, 0x11, 0, 0, 0, 0, 0}));
         ++emcys;
       }
     }
@@ -588,7 +591,7 @@ TEST_F(DriveBusTest, DestructorOfAnOpenBusSendsZeroVelocity) {
     // RPDO1: controlword 0x000F (enable operation) and target velocity 0, little-endian.
     const auto frames = loop_.sent_by_master(cob::kRpdo1 + node);
     ASSERT_EQ(frames.size(), 1u) << int(node);
-    EXPECT_EQ(frames[0], frame_of(cob::kRpdo1 + node, {0x0F, 0x00, 0x00, 0x00, 0x00, 0x00}));
+    EXPECT_EQ(frames[0], data_frame(cob::kRpdo1 + node, {0x0F, 0x00, 0x00, 0x00, 0x00, 0x00}));
   }
   EXPECT_FALSE(loop_.master().is_open());
   ASSERT_TRUE(run_until(io_, [&] {
@@ -634,13 +637,7 @@ TEST(DriveBusConfigTest, MasterHeartbeatOffConfiguresNoConsumer) {
 }
 
 TEST(DriveBusConfigTest, BadMasterHeartbeatSettingsAreRejected) {
-  boost::asio::io_context io;
-  relay::test::LoopbackBus loop(io);
-  auto make = [&](auto edit) {
-    DriveBusConfig config;
-    edit(config);
-    DriveBus bus(io, loop.master(), config);
-  };
+  const auto make = [](auto edit) { construct_bus(edit); };
   EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 3; }), std::invalid_argument);
   EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 0; }), std::invalid_argument);
   EXPECT_THROW(make([](DriveBusConfig& c) { c.master_node_id = 128; }), std::invalid_argument);
@@ -655,6 +652,8 @@ TEST(DriveBusConfigTest, BadMasterHeartbeatSettingsAreRejected) {
   }));
   EXPECT_NO_THROW(make([](DriveBusConfig& c) { c.master_node_id = 100; }));
   // A Cia402Drive on its own: the producer it consumes must be another, valid node.
+  boost::asio::io_context io;
+  relay::test::LoopbackBus loop(io);
   DriveConfig drive_config;
   drive_config.heartbeat_consumer_node_id = 1;
   EXPECT_THROW(Cia402Drive(io, loop.master(), 1, drive_config), std::invalid_argument);
@@ -666,7 +665,9 @@ TEST(DriveBusConfigTest, BadMasterHeartbeatSettingsAreRejected) {
 }
 
 // A node that boots but never answers SDO: the client retries exactly sdo_retries times,
-// aborts each timed-out transfer (0x05040000) and fails with a timeout.
+// aborts each timed-out transfer (0x05040000) and fails with a timeout. Through the asio
+// wrapper on the wall clock; sdo_client_test and cia402_state_machine_test check the same on a
+// fake clock to the millisecond.
 TEST(Cia402DriveTest, SdoTimeoutRetriesThenFails) {
   spdlog::set_level(spdlog::level::off);
   boost::asio::io_context io;
@@ -675,7 +676,7 @@ TEST(Cia402DriveTest, SdoTimeoutRetriesThenFails) {
       [&loop](const can::CanFrame& frame) {
         if (const auto nmt = parse_nmt(frame);
             nmt && nmt->command == NmtCommand::kResetCommunication) {
-          loop.devices().send(make_heartbeat(1, NmtState::kBootUp));
+          loop.devices().send(relay::test::frames::boot_up(1));
         }
       },
       nullptr);
@@ -691,32 +692,19 @@ TEST(Cia402DriveTest, SdoTimeoutRetriesThenFails) {
   EXPECT_EQ((*result)->abort_code, sdo_abort::kTimeout);
   EXPECT_NE((*result)->description.find("3 attempt(s)"), std::string::npos)
       << (*result)->description;
-  int requests = 0;
-  int aborts = 0;
-  for (const auto& frame : loop.sent_by_master(cob::kSdoRx + 1)) {
-    const auto request = parse_sdo_request(frame);
-    ASSERT_TRUE(request.has_value());
-    if (request->kind == SdoRequest::Kind::kAbort) {
-      ++aborts;
-      EXPECT_EQ(request->abort_code, sdo_abort::kTimeout);
-    } else {
-      ++requests;
-      EXPECT_EQ(request->index, od::kRpdo1Communication);  // the first configuration write
-    }
+  const auto traffic = relay::test::sdo_client_traffic(loop.sent_by_master(cob::kSdoRx + 1), 1);
+  EXPECT_EQ(traffic.malformed, 0u);
+  ASSERT_EQ(traffic.requests.size(), std::size_t(1 + config.sdo_retries));
+  ASSERT_EQ(traffic.aborts.size(), std::size_t(1 + config.sdo_retries));
+  for (const auto& request : traffic.requests) {
+    EXPECT_EQ(request.index, od::kRpdo1Communication);  // the first configuration write
   }
-  EXPECT_EQ(requests, 1 + config.sdo_retries);
-  EXPECT_EQ(aborts, 1 + config.sdo_retries);
+  for (const auto& abort : traffic.aborts) EXPECT_EQ(abort.abort_code, sdo_abort::kTimeout);
   EXPECT_EQ(drive.phase(), DrivePhase::kFailed);
 }
 
 TEST(DriveBusConfigTest, InvalidDriveConfigIsRejected) {
-  boost::asio::io_context io;
-  relay::test::LoopbackBus loop(io);
-  auto make = [&](auto edit) {
-    DriveBusConfig config;
-    edit(config);
-    DriveBus bus(io, loop.master(), config);
-  };
+  const auto make = [](auto edit) { construct_bus(edit); };
   EXPECT_THROW(make([](DriveBusConfig& c) { c.inverted_nodes = {5}; }), std::invalid_argument);
   EXPECT_THROW(make([](DriveBusConfig& c) { c.drive.sdo_retries = -1; }), std::invalid_argument);
   EXPECT_THROW(make([](DriveBusConfig& c) { c.drive.sdo_timeout = std::chrono::milliseconds(0); }),

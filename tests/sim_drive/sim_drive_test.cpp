@@ -5,6 +5,7 @@
 #include <optional>
 #include <vector>
 
+#include "can_frames.hpp"
 #include "relay/canopen/cia402.hpp"
 #include "relay/canopen/cob_id.hpp"
 #include "relay/canopen/emcy.hpp"
@@ -18,6 +19,7 @@ namespace relay::sim_drive {
 namespace {
 
 using namespace canopen;
+namespace frames = relay::test::frames;
 using std::chrono::milliseconds;
 
 class SimulatedDriveTest : public ::testing::Test {
@@ -53,7 +55,10 @@ class SimulatedDriveTest : public ::testing::Test {
     out_.clear();
     send(request);
     for (const auto& frame : out_) {
-      if (frame.id == cob::kSdoTx + kNode) return parse_sdo_response(frame);
+      if (frame.id != cob::kSdoTx + kNode) continue;
+      const auto response = parse_sdo_response(frame);
+      EXPECT_TRUE(response.has_value()) << to_string(response.error());
+      if (response) return *response;
     }
     return std::nullopt;
   }
@@ -65,13 +70,13 @@ class SimulatedDriveTest : public ::testing::Test {
     return response->abort_code;
   }
   void write(std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size) {
-    const auto response = sdo(make_sdo_download(kNode, index, sub, value, size));
+    const auto response = sdo(frames::sdo_download(kNode, index, sub, value, size));
     ASSERT_TRUE(response.has_value());
     ASSERT_EQ(response->kind, SdoResponse::Kind::kDownloadAck)
         << std::hex << index << ":" << int(sub) << " abort " << response->abort_code;
   }
   std::uint32_t read(std::uint16_t index, std::uint8_t sub) {
-    const auto response = sdo(make_sdo_upload_request(kNode, index, sub));
+    const auto response = sdo(frames::sdo_upload_request(kNode, index, sub));
     EXPECT_TRUE(response.has_value());
     if (!response) return 0;
     EXPECT_EQ(response->kind, SdoResponse::Kind::kUploadExpedited);
@@ -124,18 +129,18 @@ TEST_F(SimulatedDriveTest, HeartbeatFollowsObject1017) {
 
 TEST_F(SimulatedDriveTest, SdoAbortsForUnknownObjectsAndWrongAccess) {
   power_on();
-  EXPECT_EQ(expect_abort(make_sdo_upload_request(kNode, 0x2000, 0)),
+  EXPECT_EQ(expect_abort(frames::sdo_upload_request(kNode, 0x2000, 0)),
             sdo_abort::kObjectDoesNotExist);
-  EXPECT_EQ(expect_abort(make_sdo_upload_request(kNode, od::kStatusword, 1)),
+  EXPECT_EQ(expect_abort(frames::sdo_upload_request(kNode, od::kStatusword, 1)),
             sdo_abort::kSubIndexDoesNotExist);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kStatusword, 0, 0x27, 2)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kStatusword, 0, 0x27, 2)),
             sdo_abort::kReadOnly);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kControlword, 0, 6, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kControlword, 0, 6, 4)),
             sdo_abort::kLengthTooHigh);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kModesOfOperation, 0, 1, 1)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kModesOfOperation, 0, 1, 1)),
             sdo_abort::kInvalidValue);
   // Mapping a valid PDO is refused because of the device state (CiA 301 procedure).
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kTpdo1Mapping, 0, 0, 1)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kTpdo1Mapping, 0, 0, 1)),
             sdo_abort::kCannotStoreDeviceState);
   EXPECT_EQ(read(od::kDeviceType, 0) & 0xFFFF, 0x0192u);  // CiA 402 profile number
 }
@@ -143,9 +148,9 @@ TEST_F(SimulatedDriveTest, SdoAbortsForUnknownObjectsAndWrongAccess) {
 TEST_F(SimulatedDriveTest, InjectedSdoAbortAnswersThatObjectOnly) {
   power_on();
   drive_.inject_sdo_abort(od::kProfileAcceleration, 0, sdo_abort::kHardwareError);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kProfileAcceleration, 0, 10, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kProfileAcceleration, 0, 10, 4)),
             sdo_abort::kHardwareError);
-  EXPECT_EQ(expect_abort(make_sdo_upload_request(kNode, od::kProfileAcceleration, 0)),
+  EXPECT_EQ(expect_abort(frames::sdo_upload_request(kNode, od::kProfileAcceleration, 0)),
             sdo_abort::kHardwareError);
   write(od::kProfileDeceleration, 0, 10, 4);
 }
@@ -161,12 +166,12 @@ TEST_F(SimulatedDriveTest, PdoRemappingByTheCia301Procedure) {
   EXPECT_TRUE(drive_.tpdo1_valid());
   // Entries cannot change while the count is non-zero, unmappable objects are refused.
   write(od::kTpdo1Communication, 1, kPdoInvalidBit | (cob::kTpdo1 + kNode), 4);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60FF0020, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60FF0020, 4)),
             sdo_abort::kCannotStoreDeviceState);
   write(od::kTpdo1Mapping, 0, 0, 1);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60FF0020, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60FF0020, 4)),
             sdo_abort::kNotMappable);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60410020, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kTpdo1Mapping, 1, 0x60410020, 4)),
             sdo_abort::kNotMappable);  // wrong length for a u16
 }
 
@@ -238,7 +243,7 @@ TEST_F(SimulatedDriveTest, PdosOnlyInOperational) {
   EXPECT_EQ(parse_emcy(emcy[0])->error_code, 0x8210);
   // Stopped: nothing but NMT.
   send(make_nmt(NmtCommand::kStop, 0));
-  EXPECT_FALSE(sdo(make_sdo_upload_request(kNode, od::kStatusword, 0)).has_value());
+  EXPECT_FALSE(sdo(frames::sdo_upload_request(kNode, od::kStatusword, 0)).has_value());
 }
 
 TEST_F(SimulatedDriveTest, EmcyInjectionFaultsTheDriveUntilReset) {
@@ -271,7 +276,7 @@ TEST_F(SimulatedDriveTest, SilentDriveSendsNothing) {
   power_on();
   drive_.set_silent(true);
   advance(milliseconds(300));
-  send(make_sdo_upload_request(kNode, od::kStatusword, 0));
+  send(frames::sdo_upload_request(kNode, od::kStatusword, 0));
   EXPECT_TRUE(out_.empty());
   drive_.set_silent(false);
   advance(milliseconds(100));
@@ -303,13 +308,13 @@ TEST_F(SimulatedDriveTest, ConsumerHeartbeatObjectFollowsCia301) {
   power_on();
   EXPECT_EQ(read(od::kConsumerHeartbeatTime, 0), 1u);  // one entry
   EXPECT_EQ(read(od::kConsumerHeartbeatTime, 1), 0u);  // unused after power-on
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 0, 2, 1)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kConsumerHeartbeatTime, 0, 2, 1)),
             sdo_abort::kReadOnly);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 2, 0x007F0064, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kConsumerHeartbeatTime, 2, 0x007F0064, 4)),
             sdo_abort::kSubIndexDoesNotExist);
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x017F0064, 4)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x017F0064, 4)),
             sdo_abort::kInvalidValue);  // reserved bits 24-31 set
-  EXPECT_EQ(expect_abort(make_sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x7F0064, 2)),
+  EXPECT_EQ(expect_abort(frames::sdo_download(kNode, od::kConsumerHeartbeatTime, 1, 0x7F0064, 2)),
             sdo_abort::kLengthTooLow);
   write(od::kConsumerHeartbeatTime, 1, 0x007F0064, 4);
   EXPECT_EQ(read(od::kConsumerHeartbeatTime, 1), 0x007F0064u);
@@ -331,7 +336,7 @@ TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileEnabledBrakesIntoFault) {
   EXPECT_EQ(drive_.state(), Cia402State::kOperationEnabled);
   // Heartbeats within the timeout keep it running.
   for (int i = 0; i < 5; ++i) {
-    send(make_heartbeat(kMaster, NmtState::kOperational));
+    send(frames::heartbeat(kMaster, NmtState::kOperational));
     advance(milliseconds(60));
   }
   EXPECT_EQ(drive_.heartbeat_events(), 0u);
@@ -339,7 +344,7 @@ TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileEnabledBrakesIntoFault) {
   // Another node's heartbeat does not count.
   out_.clear();
   for (int i = 0; i < 3; ++i) {
-    send(make_heartbeat(kNode + 1, NmtState::kOperational));
+    send(frames::heartbeat(kNode + 1, NmtState::kOperational));
     advance(milliseconds(50));
   }
   EXPECT_EQ(drive_.heartbeat_events(), 1u);
@@ -358,7 +363,7 @@ TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileEnabledBrakesIntoFault) {
   // Silence goes on: still one event. The master comes back: fault reset clears it.
   advance(milliseconds(300));
   EXPECT_EQ(drive_.heartbeat_events(), 1u);
-  send(make_heartbeat(kMaster, NmtState::kOperational));
+  send(frames::heartbeat(kMaster, NmtState::kOperational));
   EXPECT_EQ(drive_.state(), Cia402State::kFault);
   write(od::kControlword, 0, 0, 2);
   write(od::kControlword, 0, controlword::kFaultReset, 2);
@@ -368,7 +373,7 @@ TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileEnabledBrakesIntoFault) {
 TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileDisabledIsOnlyReported) {
   power_on();
   write(od::kConsumerHeartbeatTime, 1, ConsumerHeartbeatEntry{kMaster, 100}.encode(), 4);
-  send(make_heartbeat(kMaster, NmtState::kOperational));
+  send(frames::heartbeat(kMaster, NmtState::kOperational));
   out_.clear();
   advance(milliseconds(150));
   EXPECT_EQ(drive_.heartbeat_events(), 1u);
@@ -377,7 +382,7 @@ TEST_F(SimulatedDriveTest, MasterHeartbeatLossWhileDisabledIsOnlyReported) {
   EXPECT_EQ(parse_emcy(emcy[0])->error_code, 0x8130);
   EXPECT_EQ(drive_.state(), Cia402State::kSwitchOnDisabled);
   out_.clear();
-  send(make_heartbeat(kMaster, NmtState::kOperational));
+  send(frames::heartbeat(kMaster, NmtState::kOperational));
   emcy = frames_with_id(cob::kEmcy + kNode);
   ASSERT_EQ(emcy.size(), 1u);
   EXPECT_TRUE(parse_emcy(emcy[0])->is_error_reset());

@@ -14,6 +14,11 @@ inline void put_le(std::array<std::uint8_t, 8>& data, std::size_t offset, std::u
   }
 }
 
+// The bits of a value of size_bytes (1..4) bytes.
+inline constexpr std::uint32_t size_mask(std::uint8_t size_bytes) {
+  return size_bytes >= 4 ? 0xFFFFFFFFu : ((1u << (8 * size_bytes)) - 1u);
+}
+
 inline std::uint32_t get_le(const std::array<std::uint8_t, 8>& data, std::size_t offset,
                             std::size_t size_bytes) {
   std::uint32_t value = 0;

@@ -108,6 +108,15 @@ DriveBus::DriveBus(boost::asio::io_context& io, can::CanTransport& transport, Dr
         config_.inverted_nodes.end();
     auto drive = std::make_unique<Cia402Drive>(io_, *link_, node, drive_config);
     drive->set_fault_handler([this](const DriveFault& fault) { on_drive_fault(fault); });
+    // The drive's 0x603F error code read after the report: the latched fault gets it too.
+    drive->set_fault_update_handler([this](const DriveFault& updated) {
+      for (DriveFault& fault : faults_) {
+        if (fault.node_id == updated.node_id && fault.kind == updated.kind &&
+            fault.at == updated.at) {
+          fault = updated;
+        }
+      }
+    });
     drive->set_feedback_handler([this, node](const DriveFeedback& feedback) {
       if (on_feedback_) on_feedback_(node, feedback);
     });

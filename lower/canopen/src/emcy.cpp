@@ -4,6 +4,7 @@
 #include <string>
 
 #include "byte_order.hpp"
+#include "frame_checks.hpp"
 #include "relay/canopen/cob_id.hpp"
 
 namespace relay::canopen {
@@ -24,10 +25,9 @@ can::CanFrame make_emcy(const EmcyMessage& message) {
   return frame;
 }
 
-std::optional<EmcyMessage> parse_emcy(const can::CanFrame& frame) {
-  if (frame.extended || frame.remote || frame.dlc != 8) return std::nullopt;
-  const std::optional<std::uint8_t> node = node_of(frame.id, cob::kEmcy);
-  if (!node) return std::nullopt;
+FrameResult<EmcyMessage> parse_emcy(const can::CanFrame& frame) {
+  const FrameResult<std::uint8_t> node = detail::node_of_data_frame(frame, cob::kEmcy, 8);
+  if (!node) return Unexpected(node.error());
   EmcyMessage message;
   message.node_id = *node;
   message.error_code = static_cast<std::uint16_t>(detail::get_le(frame.data, 0, 2));

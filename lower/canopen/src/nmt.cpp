@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "frame_checks.hpp"
 #include "relay/canopen/cob_id.hpp"
 
 namespace relay::canopen {
@@ -58,10 +59,11 @@ can::CanFrame make_nmt(NmtCommand command, std::uint8_t node_id) {
   return frame;
 }
 
-std::optional<NmtMessage> parse_nmt(const can::CanFrame& frame) {
-  if (frame.extended || frame.remote || frame.id != cob::kNmt || frame.dlc != 2) {
-    return std::nullopt;
-  }
+FrameResult<NmtMessage> parse_nmt(const can::CanFrame& frame) {
+  if (frame.extended) return Unexpected(FrameError::kExtendedId);
+  if (frame.remote) return Unexpected(FrameError::kRemoteFrame);
+  if (frame.id != cob::kNmt) return Unexpected(FrameError::kWrongCobId);
+  if (frame.dlc != 2) return Unexpected(FrameError::kWrongLength);
   const std::uint8_t cs = frame.data[0];
   switch (static_cast<NmtCommand>(cs)) {
     case NmtCommand::kStart:
@@ -69,10 +71,10 @@ std::optional<NmtMessage> parse_nmt(const can::CanFrame& frame) {
     case NmtCommand::kEnterPreOperational:
     case NmtCommand::kResetNode:
     case NmtCommand::kResetCommunication:
-      if (frame.data[1] > kMaxNodeId) return std::nullopt;
+      if (frame.data[1] > kMaxNodeId) return Unexpected(FrameError::kNodeIdOutOfRange);
       return NmtMessage{static_cast<NmtCommand>(cs), frame.data[1]};
   }
-  return std::nullopt;
+  return Unexpected(FrameError::kBadCommand);
 }
 
 can::CanFrame make_sync() {
@@ -91,10 +93,9 @@ can::CanFrame make_heartbeat(std::uint8_t node_id, NmtState state) {
   return frame;
 }
 
-std::optional<Heartbeat> parse_heartbeat(const can::CanFrame& frame) {
-  if (frame.extended || frame.remote || frame.dlc != 1) return std::nullopt;
-  const std::optional<std::uint8_t> node = node_of(frame.id, cob::kHeartbeat);
-  if (!node) return std::nullopt;
+FrameResult<Heartbeat> parse_heartbeat(const can::CanFrame& frame) {
+  const FrameResult<std::uint8_t> node = detail::node_of_data_frame(frame, cob::kHeartbeat, 1);
+  if (!node) return Unexpected(node.error());
   const std::uint8_t raw = frame.data[0] & 0x7F;
   switch (static_cast<NmtState>(raw)) {
     case NmtState::kBootUp:
@@ -103,7 +104,7 @@ std::optional<Heartbeat> parse_heartbeat(const can::CanFrame& frame) {
     case NmtState::kPreOperational:
       return Heartbeat{*node, static_cast<NmtState>(raw)};
   }
-  return std::nullopt;
+  return Unexpected(FrameError::kUnknownState);
 }
 
 }  // namespace relay::canopen

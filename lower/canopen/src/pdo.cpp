@@ -4,6 +4,7 @@
 #include <string>
 
 #include "byte_order.hpp"
+#include "frame_checks.hpp"
 #include "relay/canopen/cia402.hpp"
 #include "relay/canopen/cob_id.hpp"
 
@@ -27,9 +28,13 @@ can::CanFrame make_word_plus_velocity(std::uint32_t cob_id, std::uint16_t word,
   return frame;
 }
 
-bool is_word_plus_velocity(const can::CanFrame& frame, std::uint32_t function_code) {
-  return !frame.extended && !frame.remote && frame.dlc == 6 &&
-         node_of(frame.id, function_code).has_value();
+// Both PDOs of our mapping are a 16-bit word followed by a 32-bit velocity.
+template <typename Pdo>
+FrameResult<Pdo> parse_word_plus_velocity(const can::CanFrame& frame, std::uint32_t function_code) {
+  const FrameResult<std::uint8_t> node = detail::node_of_data_frame(frame, function_code, 6);
+  if (!node) return Unexpected(node.error());
+  return Pdo{static_cast<std::uint16_t>(detail::get_le(frame.data, 0, 2)),
+             static_cast<std::int32_t>(detail::get_le(frame.data, 2, 4))};
 }
 
 }  // namespace
@@ -67,16 +72,12 @@ can::CanFrame make_tpdo1(std::uint8_t node_id, const Tpdo1& pdo) {
   return make_word_plus_velocity(cob::kTpdo1 + node_id, pdo.statusword, pdo.velocity_actual);
 }
 
-std::optional<Rpdo1> parse_rpdo1(const can::CanFrame& frame) {
-  if (!is_word_plus_velocity(frame, cob::kRpdo1)) return std::nullopt;
-  return Rpdo1{static_cast<std::uint16_t>(detail::get_le(frame.data, 0, 2)),
-               static_cast<std::int32_t>(detail::get_le(frame.data, 2, 4))};
+FrameResult<Rpdo1> parse_rpdo1(const can::CanFrame& frame) {
+  return parse_word_plus_velocity<Rpdo1>(frame, cob::kRpdo1);
 }
 
-std::optional<Tpdo1> parse_tpdo1(const can::CanFrame& frame) {
-  if (!is_word_plus_velocity(frame, cob::kTpdo1)) return std::nullopt;
-  return Tpdo1{static_cast<std::uint16_t>(detail::get_le(frame.data, 0, 2)),
-               static_cast<std::int32_t>(detail::get_le(frame.data, 2, 4))};
+FrameResult<Tpdo1> parse_tpdo1(const can::CanFrame& frame) {
+  return parse_word_plus_velocity<Tpdo1>(frame, cob::kTpdo1);
 }
 
 std::vector<SdoWrite> pdo_mapping_writes(std::uint16_t communication_index,

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "byte_order.hpp"
+#include "frame_checks.hpp"
 #include "relay/canopen/cob_id.hpp"
 
 namespace relay::canopen {
@@ -31,10 +32,6 @@ void require_size(std::uint8_t size_bytes, const char* what) {
     throw std::invalid_argument(std::string(what) + ": expedited size " +
                                 std::to_string(size_bytes) + " is outside 1..4 bytes");
   }
-}
-
-std::uint32_t size_mask(std::uint8_t size_bytes) {
-  return size_bytes >= 4 ? 0xFFFFFFFFu : ((1u << (8 * size_bytes)) - 1u);
 }
 
 can::CanFrame make_sdo_frame(std::uint32_t cob_id, std::uint8_t command, std::uint16_t index,
@@ -127,7 +124,7 @@ can::CanFrame make_sdo_download(std::uint8_t node_id, std::uint16_t index, std::
   const auto command = static_cast<std::uint8_t>(
       (kCcsDownloadInitiate << 5) | ((4 - size_bytes) << 2) | kExpeditedBit | kSizeBit);
   return make_sdo_frame(cob::kSdoRx + node_id, command, index, subindex,
-                        value & size_mask(size_bytes));
+                        value & detail::size_mask(size_bytes));
 }
 
 can::CanFrame make_sdo_upload_request(std::uint8_t node_id, std::uint16_t index,
@@ -142,10 +139,9 @@ can::CanFrame make_sdo_client_abort(std::uint8_t node_id, std::uint16_t index,
   return make_sdo_frame(cob::kSdoRx + node_id, kCsAbort << 5, index, subindex, abort_code);
 }
 
-std::optional<SdoResponse> parse_sdo_response(const can::CanFrame& frame) {
-  if (frame.extended || frame.remote || frame.dlc != 8) return std::nullopt;
-  const std::optional<std::uint8_t> node = node_of(frame.id, cob::kSdoTx);
-  if (!node) return std::nullopt;
+FrameResult<SdoResponse> parse_sdo_response(const can::CanFrame& frame) {
+  const FrameResult<std::uint8_t> node = detail::node_of_data_frame(frame, cob::kSdoTx, 8);
+  if (!node) return Unexpected(node.error());
 
   SdoResponse response;
   response.node_id = *node;
@@ -165,7 +161,7 @@ std::optional<SdoResponse> parse_sdo_response(const can::CanFrame& frame) {
         response.kind = SdoResponse::Kind::kUploadExpedited;
         response.size_bytes =
             size_indicated ? static_cast<std::uint8_t>(4 - ((command >> 2) & 0x03)) : 4;
-        response.value = data & size_mask(response.size_bytes);
+        response.value = data & detail::size_mask(response.size_bytes);
       } else {
         response.kind = SdoResponse::Kind::kUploadSegmented;
         response.value = size_indicated ? data : 0;
@@ -177,14 +173,13 @@ std::optional<SdoResponse> parse_sdo_response(const can::CanFrame& frame) {
       response.abort_code = data;
       return response;
     default:
-      return std::nullopt;
+      return Unexpected(FrameError::kBadCommand);
   }
 }
 
-std::optional<SdoRequest> parse_sdo_request(const can::CanFrame& frame) {
-  if (frame.extended || frame.remote || frame.dlc != 8) return std::nullopt;
-  const std::optional<std::uint8_t> node = node_of(frame.id, cob::kSdoRx);
-  if (!node) return std::nullopt;
+FrameResult<SdoRequest> parse_sdo_request(const can::CanFrame& frame) {
+  const FrameResult<std::uint8_t> node = detail::node_of_data_frame(frame, cob::kSdoRx, 8);
+  if (!node) return Unexpected(node.error());
 
   SdoRequest request;
   request.node_id = *node;
@@ -200,7 +195,7 @@ std::optional<SdoRequest> parse_sdo_request(const can::CanFrame& frame) {
         request.kind = SdoRequest::Kind::kDownloadExpedited;
         request.size_bytes =
             request.size_indicated ? static_cast<std::uint8_t>(4 - ((command >> 2) & 0x03)) : 4;
-        request.value = data & size_mask(request.size_bytes);
+        request.value = data & detail::size_mask(request.size_bytes);
       } else {
         request.kind = SdoRequest::Kind::kDownloadSegmented;
         request.value = data;
@@ -233,7 +228,7 @@ can::CanFrame make_sdo_upload_response(std::uint8_t node_id, std::uint16_t index
   const auto command = static_cast<std::uint8_t>(
       (kScsUploadInitiate << 5) | ((4 - size_bytes) << 2) | kExpeditedBit | kSizeBit);
   return make_sdo_frame(cob::kSdoTx + node_id, command, index, subindex,
-                        value & size_mask(size_bytes));
+                        value & detail::size_mask(size_bytes));
 }
 
 can::CanFrame make_sdo_server_abort(std::uint8_t node_id, std::uint16_t index,

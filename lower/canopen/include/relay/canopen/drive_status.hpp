@@ -8,10 +8,9 @@
 
 #include "relay/canopen/cia402.hpp"
 #include "relay/canopen/nmt.hpp"
+#include "relay/canopen/service_time.hpp"
 
 namespace relay::canopen {
-
-using SteadyTime = std::chrono::steady_clock::time_point;
 
 // What our side is doing with a drive (not the drive's own state machine).
 enum class DrivePhase : std::uint8_t {

@@ -2,10 +2,10 @@
 
 #include <array>
 #include <cstdint>
-#include <optional>
 #include <string_view>
 
 #include "relay/can/can_frame.hpp"
+#include "relay/canopen/frame_error.hpp"
 
 namespace relay::canopen {
 
@@ -23,8 +23,8 @@ struct EmcyMessage {
 
 // Throws std::invalid_argument for an invalid node id.
 can::CanFrame make_emcy(const EmcyMessage& message);
-// nullopt unless COB-ID 0x081..0x0FF and dlc 8 (0x080 is SYNC, not an EMCY).
-std::optional<EmcyMessage> parse_emcy(const can::CanFrame& frame);
+// An error unless COB-ID 0x081..0x0FF and dlc 8 (0x080 is SYNC, not an EMCY).
+FrameResult<EmcyMessage> parse_emcy(const can::CanFrame& frame);
 
 // Readable text for an emergency error code: the exact CiA 301 / CiA 402 meaning when known
 // ("DC link over-voltage"), else the name of its class from the high byte(s) ("voltage").

@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "relay/can/can_frame.hpp"
+#include "relay/canopen/frame_error.hpp"
 
 namespace relay::canopen {
 
@@ -36,8 +37,9 @@ struct NmtMessage {
 
 // Throws std::invalid_argument for a node id above 127.
 can::CanFrame make_nmt(NmtCommand command, std::uint8_t node_id);
-// nullopt for any other COB-ID, a dlc other than 2, or an unknown command specifier.
-std::optional<NmtMessage> parse_nmt(const can::CanFrame& frame);
+// An error for any other COB-ID, a dlc other than 2, an unknown command specifier or a node
+// above 127.
+FrameResult<NmtMessage> parse_nmt(const can::CanFrame& frame);
 
 can::CanFrame make_sync();
 
@@ -48,8 +50,8 @@ struct Heartbeat {
 
 // Throws std::invalid_argument for an invalid node id.
 can::CanFrame make_heartbeat(std::uint8_t node_id, NmtState state);
-// nullopt unless COB-ID 0x701..0x77F, dlc 1 and a known state.
-std::optional<Heartbeat> parse_heartbeat(const can::CanFrame& frame);
+// An error unless COB-ID 0x701..0x77F, dlc 1 and a known state.
+FrameResult<Heartbeat> parse_heartbeat(const can::CanFrame& frame);
 
 // One entry (sub-index 1..127) of the consumer heartbeat time object 0x1016 (CiA 301): bits
 // 24-31 reserved (0), bits 16-23 node id of the monitored producer, bits 0-15 timeout in ms.

@@ -1,10 +1,10 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
 #include <vector>
 
 #include "relay/can/can_frame.hpp"
+#include "relay/canopen/frame_error.hpp"
 
 namespace relay::canopen {
 
@@ -41,9 +41,9 @@ struct Tpdo1 {
 
 can::CanFrame make_rpdo1(std::uint8_t node_id, const Rpdo1& pdo);
 can::CanFrame make_tpdo1(std::uint8_t node_id, const Tpdo1& pdo);
-// nullopt unless the COB-ID is 0x201..0x27F (resp. 0x181..0x1FF) and dlc is 6.
-std::optional<Rpdo1> parse_rpdo1(const can::CanFrame& frame);
-std::optional<Tpdo1> parse_tpdo1(const can::CanFrame& frame);
+// An error unless the COB-ID is 0x201..0x27F (resp. 0x181..0x1FF) and dlc is 6.
+FrameResult<Rpdo1> parse_rpdo1(const can::CanFrame& frame);
+FrameResult<Tpdo1> parse_tpdo1(const can::CanFrame& frame);
 
 // One expedited SDO download of a configuration step.
 struct SdoWrite {

@@ -1,10 +1,10 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
 #include <string_view>
 
 #include "relay/can/can_frame.hpp"
+#include "relay/canopen/frame_error.hpp"
 
 namespace relay::canopen {
 
@@ -74,9 +74,10 @@ struct SdoResponse {
   std::uint32_t abort_code = 0;
 };
 
-// nullopt for frames that are not a server SDO response: wrong COB-ID range, dlc != 8, remote
-// frame, or a server command specifier this client does not know (segment/block traffic).
-std::optional<SdoResponse> parse_sdo_response(const can::CanFrame& frame);
+// An error for frames that are not a server SDO response: wrong COB-ID range, dlc != 8, remote
+// frame, or a server command specifier this client does not know (segment/block traffic,
+// kBadCommand).
+FrameResult<SdoResponse> parse_sdo_response(const can::CanFrame& frame);
 
 // ---- Server side helpers (drive simulator, tests) --------------------------------------------
 
@@ -98,8 +99,9 @@ struct SdoRequest {
   std::uint32_t abort_code = 0;
 };
 
-// nullopt unless COB-ID 0x601..0x67F, dlc 8, data frame.
-std::optional<SdoRequest> parse_sdo_request(const can::CanFrame& frame);
+// An error unless COB-ID 0x601..0x67F, dlc 8, data frame (an unknown command is kUnsupported,
+// which the server answers, not an error).
+FrameResult<SdoRequest> parse_sdo_request(const can::CanFrame& frame);
 
 can::CanFrame make_sdo_download_ack(std::uint8_t node_id, std::uint16_t index,
                                     std::uint8_t subindex);
