@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "ray_cast_view.hpp"
 #include "relay/decision/corridor_policy.hpp"
 #include "relay/decision/obstacle_avoidance.hpp"
 #include "relay/decision/turn_hysteresis.hpp"
@@ -45,13 +46,7 @@ relay::Twist twist_for(const Decision& d) {
   }
 }
 
-RangeScan view_of(const std::vector<std::uint32_t>& ranges) {
-  RangeScan scan;
-  scan.angle_min_rad = LaserGeometry::angle_rad(LaserGeometry::kFirstStep);
-  scan.angle_increment_rad = 2.0 * std::numbers::pi / LaserGeometry::kStepsPerTurn;
-  scan.ranges_mm = ranges;
-  return scan;
-}
+using testing::view_of;
 
 struct DriveResult {
   bool collided = false;

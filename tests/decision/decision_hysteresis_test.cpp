@@ -5,6 +5,7 @@
 #include <numbers>
 #include <vector>
 
+#include "ray_cast_view.hpp"
 #include "relay/decision/corridor_policy.hpp"
 #include "relay/decision/obstacle_avoidance.hpp"
 #include "relay/decision/turn_hysteresis.hpp"
@@ -34,13 +35,7 @@ std::vector<std::uint32_t> scan_of(const std::vector<Box>& boxes) {
   return World(s).cast_scan();
 }
 
-RangeScan view_of(const std::vector<std::uint32_t>& ranges) {
-  RangeScan scan;
-  scan.angle_min_rad = LaserGeometry::angle_rad(LaserGeometry::kFirstStep);
-  scan.angle_increment_rad = 2.0 * std::numbers::pi / LaserGeometry::kStepsPerTurn;
-  scan.ranges_mm = ranges;
-  return scan;
-}
+using testing::view_of;
 
 // 800 mm ahead of the front edge, across the path.
 const Box kAhead = box_at(1.2, 0.0, 0.2, 0.4);

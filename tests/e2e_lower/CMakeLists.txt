@@ -3,13 +3,15 @@
 add_library(relay_e2e_lower_support STATIC
   command_issuer.cpp
   command_latency.cpp
+  chart_png.cpp
   hostile_support.cpp
   lower_rig.cpp
   target_frames.cpp
+  wait_for.cpp
 )
 target_include_directories(relay_e2e_lower_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relay_e2e_lower_support PUBLIC relay::db relay::shared relay::cli
-  relay::signing)
+  relay::signing PRIVATE relay::report opencv_imgcodecs)
 target_compile_definitions(relay_e2e_lower_support PUBLIC
   RELAY_LOWER_BINARY="$<TARGET_FILE:relay-lower>"
   RELAY_SIM_DRIVE_BINARY="$<TARGET_FILE:relay-sim-drive>")

@@ -1,17 +1,16 @@
 #include "command_latency.hpp"
 
-#include <algorithm>
-#include <cmath>
 #include <iomanip>
-#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <thread>
 
-#include "relay/db/transaction.hpp"
 #include "relay/command.hpp"
+#include "relay/db/transaction.hpp"
+#include "relay/summary_stats.hpp"
+#include "wait_for.hpp"
 
 namespace relay::e2e {
 
@@ -52,11 +51,11 @@ std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
     commit_us[seq] = now_epoch_us();
     if (i == 0) first_seq = seq;
     last_seq = seq;
+    // The pace of the probes, not a wait for an event: nothing is asserted after it.
     std::this_thread::sleep_until(started + o.period);
-    const auto deadline = std::chrono::steady_clock::now() + o.ack_timeout;
-    while (!acked(conn, o.robot_id, seq) && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
+    // A probe without an ack has status "" in the samples, which the caller asserts on.
+    wait_for([&] { return acked(conn, o.robot_id, seq); }, o.ack_timeout,
+             std::chrono::milliseconds(5));
   }
 
   db::Result r = conn.exec(
@@ -79,14 +78,6 @@ std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
   return samples;
 }
 
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double rank = std::ceil(std::clamp(p, 0.0, 100.0) / 100.0 * values.size());
-  const std::size_t index = rank < 1.0 ? 0 : static_cast<std::size_t>(rank) - 1;
-  return values[std::min(index, values.size() - 1)];
-}
-
 std::string summarize_latency(const std::vector<CommandLatencySample>& samples) {
   std::vector<double> received;
   std::vector<double> executed;
@@ -100,8 +91,8 @@ std::string summarize_latency(const std::vector<CommandLatencySample>& samples) 
   std::ostringstream out;
   out << std::fixed << std::setprecision(2);
   auto line = [&out](const char* name, const std::vector<double>& v) {
-    out << name << " p50 " << percentile(v, 50) << " ms p99 " << percentile(v, 99) << " ms max "
-        << percentile(v, 100) << " ms (n=" << v.size() << ")";
+    out << name << " p50 " << percentile(v, 0.50) << " ms p99 " << percentile(v, 0.99) << " ms max "
+        << percentile(v, 1.0) << " ms (n=" << v.size() << ")";
   };
   line("commit->executed", executed);
   out << "; ";

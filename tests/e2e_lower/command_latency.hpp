@@ -41,10 +41,9 @@ struct CommandLatencySample {
 std::vector<CommandLatencySample> measure_command_latency(db::Connection& conn,
                                                           const CommandLatencyOptions& options);
 
-// Nearest-rank percentile, p in [0, 100]; NaN for no values.
-double percentile(std::vector<double> values, double p);
-
-// "commit->executed p50 1.9 ms p99 4.2 ms (n=50); ..." for a test log or a benchmark.
+// "commit->executed p50 1.9 ms p99 4.2 ms max 5.0 ms (n=50); ..." for a test log or a
+// benchmark: relay::percentile's figures (interpolated between closest ranks; nan with no
+// samples).
 std::string summarize_latency(const std::vector<CommandLatencySample>& samples);
 
 }  // namespace relay::e2e

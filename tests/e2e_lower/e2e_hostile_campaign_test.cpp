@@ -21,6 +21,7 @@
 #include "relay/db/transaction.hpp"
 #include "relay/time_text.hpp"
 #include "test_database.hpp"
+#include "wait_for.hpp"
 
 namespace relay::e2e {
 namespace {
@@ -68,21 +69,20 @@ class HostileCampaign : public ::testing::Test {
     const auto ack = wait_for_ack(owner_, kRobot, canary, milliseconds(10000));
     ASSERT_TRUE(ack) << name << ": the canary stop was not acked\n" << rig_->lower()->output();
     ASSERT_EQ(ack->status, "executed") << name << ": " << ack->reason;
-    std::int64_t to = 0;
-    const auto deadline = std::chrono::steady_clock::now() + milliseconds(10000);
-    while (to == 0 && std::chrono::steady_clock::now() < deadline) {
-      std::array<bool, 4> zero_seen{};
-      for (const TargetFrame& f : rig_->target_frames()) {
-        if (f.host_time_us >= canary_committed && f.target == 0 && f.node >= 1 && f.node <= 4) {
-          zero_seen[static_cast<std::size_t>(f.node - 1)] = true;
-          if (zero_seen == std::array<bool, 4>{true, true, true, true}) {
-            to = f.host_time_us;
-            break;
+    // The frame that completed the canary's zero targets on all four drives.
+    const std::int64_t to = wait_for_value(
+        [&]() -> std::int64_t {
+          std::array<bool, 4> zero_seen{};
+          for (const TargetFrame& f : rig_->target_frames()) {
+            if (f.host_time_us < canary_committed || f.target != 0 || f.node < 1 || f.node > 4) {
+              continue;
+            }
+            zero_seen[static_cast<std::size_t>(f.node - 1)] = true;
+            if (zero_seen == std::array<bool, 4>{true, true, true, true}) return f.host_time_us;
           }
-        }
-      }
-      if (to == 0) std::this_thread::sleep_for(milliseconds(5));
-    }
+          return 0;
+        },
+        milliseconds(10000), milliseconds(5));
     ASSERT_NE(to, 0) << name << ": the canary's zero targets never reached the drives";
     ClassResult r{name, tally_acks(owner_, kRobot, seqs),
                   count_nonzero_targets(rig_->target_frames(), from, to)};
@@ -377,12 +377,11 @@ TEST_F(HostileCampaign, EveryClassOfHostileRowIsAckedOnceAndMovesNothing) {
   const auto ack = wait_for_ack(owner_, kRobot, seq, milliseconds(8000));
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->status, "executed") << ack->reason;
-  const auto frames_deadline = std::chrono::steady_clock::now() + milliseconds(5000);
-  while (count_nonzero_targets(rig_->target_frames(), control_from, wall_us()) < 4 &&
-         std::chrono::steady_clock::now() < frames_deadline) {
-    std::this_thread::sleep_for(milliseconds(5));
-  }
-  EXPECT_GE(count_nonzero_targets(rig_->target_frames(), control_from, wall_us()), 4);
+  auto control_frames = [&] {
+    return count_nonzero_targets(rig_->target_frames(), control_from, wall_us());
+  };
+  wait_for([&] { return control_frames() >= 4; }, milliseconds(5000), milliseconds(5));
+  EXPECT_GE(control_frames(), 4);
   // Every row of the campaign has exactly one ack.
   db::Result all = owner_.exec("SELECT seq FROM commands WHERE robot_id = 1");
   Seqs every;

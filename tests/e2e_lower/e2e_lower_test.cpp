@@ -12,9 +12,9 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
-#include <thread>
 #include <vector>
 
+#include "chart_png.hpp"
 #include "command_latency.hpp"
 #include "lower_rig.hpp"
 #include "process.hpp"
@@ -22,6 +22,7 @@
 #include "relay/mecanum/mecanum_kinematics.hpp"
 #include "relay/movement_mode.hpp"
 #include "test_database.hpp"
+#include "wait_for.hpp"
 
 namespace relay::e2e {
 namespace {
@@ -72,21 +73,15 @@ struct FaultRow {
   std::int64_t time_us = 0;
 };
 
-std::optional<FaultRow> wait_for_fault_row(db::Connection& conn, milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (true) {
-    db::Result r = conn.exec(
-        "SELECT wheel, fault_code, coalesce(fault_text, ''), "
-        "(extract(epoch FROM \"time\") * 1000000)::bigint FROM motor_feedback "
-        "WHERE robot_id = $1 AND fault_code IS NOT NULL ORDER BY \"time\" LIMIT 1",
-        db::Params().add(kRobot));
-    if (r.rows() > 0) {
-      return FaultRow{static_cast<int>(r.int64(0, 0)), static_cast<int>(r.int64(0, 1)),
-                      std::string(r.text(0, 2)), r.int64(0, 3)};
-    }
-    if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
-    std::this_thread::sleep_for(milliseconds(50));
-  }
+std::optional<FaultRow> first_fault_row(db::Connection& conn) {
+  db::Result r = conn.exec(
+      "SELECT wheel, fault_code, coalesce(fault_text, ''), "
+      "(extract(epoch FROM \"time\") * 1000000)::bigint FROM motor_feedback "
+      "WHERE robot_id = $1 AND fault_code IS NOT NULL ORDER BY \"time\" LIMIT 1",
+      db::Params().add(kRobot));
+  if (r.rows() == 0) return std::nullopt;
+  return FaultRow{static_cast<int>(r.int64(0, 0)), static_cast<int>(r.int64(0, 1)),
+                  std::string(r.text(0, 2)), r.int64(0, 3)};
 }
 
 std::int64_t expires_at_us(db::Connection& conn, std::int64_t seq) {
@@ -233,7 +228,8 @@ class DriveFaultEndToEnd : public LowerEndToEnd {
                                 << moving.describe();
     EXPECT_EQ(observed_signs(moving.last, 1.0), kForwardSigns);
 
-    const auto fault = wait_for_fault_row(conn_, kFaultLimit);
+    const auto fault =
+        wait_for_value([&] { return first_fault_row(conn_); }, kFaultLimit, milliseconds(50));
     ASSERT_TRUE(fault) << "no fault in motor_feedback\n" << rig_.lower()->output();
     EXPECT_EQ(fault->wheel, faulty_wheel);
     EXPECT_FALSE(fault->fault_text.empty());
@@ -303,12 +299,13 @@ TEST_F(LowerEndToEnd, UnpluggedAdapterStopsTheRobotAndAFaultResetReconnectsIt) {
   rig_.simulator()->terminate();
   ASSERT_TRUE(rig_.lower()->wait_for_output("stopping all drives", kAckLimit))
       << rig_.lower()->output();
-  std::this_thread::sleep_for(milliseconds(500));
-  ASSERT_TRUE(rig_.lower()->running()) << rig_.lower()->output();
 
+  // relay-lower answering a command issued after the loss shows it went on without the bus
+  // (and did not exit when its transport failed).
   auto ack = wait_for_ack(conn_, kRobot, rig_.issue_mode(conn_, "forward", 0.2, milliseconds(3000)),
                           kAckLimit);
-  ASSERT_TRUE(ack);
+  ASSERT_TRUE(ack) << rig_.lower()->output();
+  ASSERT_TRUE(rig_.lower()->running()) << rig_.lower()->output();
   EXPECT_EQ(ack->status, "rejected");
   EXPECT_NE(ack->reason.find("transport"), std::string::npos) << ack->reason;
 
@@ -365,16 +362,16 @@ TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   ASSERT_TRUE(
       wait_for_wheels(conn_, kRobot, forward, tolerance_for(forward), now(), kWheelLimit).reached);
   // Odometry from the drives' own velocity reports: straight ahead, at the commanded speed.
-  const auto odometry_deadline = std::chrono::steady_clock::now() + kWheelLimit;
   db::Result pose;
-  do {
-    std::this_thread::sleep_for(milliseconds(50));
-    pose = conn_.exec(
-        "SELECT x_m, y_m, theta_rad, vx_mps FROM odometry WHERE robot_id = $1 "
-        "ORDER BY \"time\" DESC LIMIT 1",
-        db::Params().add(kRobot));
-  } while ((pose.rows() == 0 || pose.float64(0, 0) < 0.05) &&
-           std::chrono::steady_clock::now() < odometry_deadline);
+  wait_for(
+      [&] {
+        pose = conn_.exec(
+            "SELECT x_m, y_m, theta_rad, vx_mps FROM odometry WHERE robot_id = $1 "
+            "ORDER BY \"time\" DESC LIMIT 1",
+            db::Params().add(kRobot));
+        return pose.rows() == 1 && pose.float64(0, 0) >= 0.05;
+      },
+      kWheelLimit, milliseconds(50));
   ASSERT_EQ(pose.rows(), 1);
   EXPECT_GE(pose.float64(0, 0), 0.05);
   EXPECT_LT(std::abs(pose.float64(0, 1)), 0.01 * pose.float64(0, 0) + 1e-3);
@@ -388,22 +385,43 @@ TEST_F(LowerEndToEnd, RestartDoesNotReplayAckedCommandsAndRunsNewOnes) {
   rig_.start_lower();
   EXPECT_NE(rig_.lower()->output().find("last handled seq 1"), std::string::npos)
       << rig_.lower()->output();
-  // Several polls and feedback periods: long enough for a replay to show, if there were one.
-  std::this_thread::sleep_for(milliseconds(1000));
-  db::Result since_restart = conn_.exec(
-      "SELECT count(*), coalesce(max(abs(velocity_rpm)), 0) FROM motor_feedback "
-      "WHERE robot_id = $1 AND fault_code IS NULL AND \"time\" >= to_timestamp($2 / 1e6)",
-      db::Params().add(kRobot).add(restarted.time_since_epoch().count()));
+  // A replay would be read by the first poll after the restart at the latest. A later row the
+  // robot must reject (too fast) shows that poll has happened, without giving the wheels
+  // anything to do nor superseding a replayed row: its ack is the event waited for.
+  const std::int64_t probe = rig_.issue_mode(conn_, "forward", 5.0, milliseconds(3000));
+  const auto probe_ack = wait_for_ack(conn_, kRobot, probe, kAckLimit);
+  ASSERT_TRUE(probe_ack) << rig_.lower()->output();
+  EXPECT_EQ(probe_ack->status, "rejected") << probe_ack->reason;
+  EXPECT_NE(probe_ack->reason.find("exceeds"), std::string::npos) << probe_ack->reason;
+  // Then two more feedback periods of all four wheels: long enough for the drives to report a
+  // replayed target's ramp, if there were one.
+  const TimePoint probe_acked = now();
+  auto feedback_since = [&](TimePoint t) {
+    return conn_.exec(
+        "SELECT count(*), coalesce(max(abs(velocity_rpm)), 0) FROM motor_feedback "
+        "WHERE robot_id = $1 AND fault_code IS NULL AND \"time\" >= to_timestamp($2 / 1e6)",
+        db::Params().add(kRobot).add(t.time_since_epoch().count()));
+  };
+  EXPECT_TRUE(wait_for([&] { return feedback_since(probe_acked).int64(0, 0) >= 8; }, kWheelLimit))
+      << "no feedback after the restart";
+  const db::Result since_restart = feedback_since(restarted);
   EXPECT_GE(since_restart.int64(0, 0), 4) << "no feedback after the restart";
   EXPECT_LE(since_restart.float64(0, 1), kStoppedToleranceRpm)
       << "a wheel turned after the restart although no new command was given (a replay, or "
          "the first run's zero velocities did not reach the drives on SIGTERM)";
-  EXPECT_EQ(count_rows(conn_, "command_acks"), 1);
+  // The bus saw no nonzero target since the restart either.
+  EXPECT_EQ(count_nonzero_targets(rig_.target_frames(), restarted.time_since_epoch().count(),
+                                  std::numeric_limits<std::int64_t>::max()),
+            0);
+  // The first run's command still has its one ack; the probe has its own.
+  EXPECT_EQ(count_rows(conn_, "command_acks"), 2);
+  EXPECT_EQ(ack_of(conn_, kRobot, first_seq)->status, "executed");
 
   expect_mode_reached(MovementMode::kLeft, 0.2, kLeftSigns);
   EXPECT_EQ(rig_.stop_lower(), 0);
   const std::string out = rig_.lower()->output();
-  EXPECT_NE(out.find("executed 1, rejected 0, superseded 0, expired 0"), std::string::npos) << out;
+  // The second run executed the left turn only: no replay, and the probe rejected.
+  EXPECT_NE(out.find("executed 1, rejected 1, superseded 0, expired 0"), std::string::npos) << out;
 }
 
 bool kernel_has_socketcan() {
@@ -573,10 +591,25 @@ TEST(RelayDbBenchLatency, MeasuresEveryCommandInEveryModeAndWritesCsvAndPng) {
     EXPECT_FALSE(samples[i][3].empty()) << "sample " << i;
     EXPECT_FALSE(samples[i][5].empty()) << "sample " << i;
   }
-  for (const char* png :
-       {"latency-notify.png", "latency-poll.png", "latency-bare.png", "latency.png"}) {
-    EXPECT_GT(std::filesystem::file_size(out / png), 1000u) << png;
+  // Each mode's histogram shows its own samples (the frame at the adapter; bare: the row
+  // fetched), as samples.csv lists them, with their p50 and p99 marked.
+  for (const char* mode : {"notify", "poll", "bare"}) {
+    std::vector<double> arrived_ms;
+    for (std::size_t i = 1; i < samples.size(); ++i) {
+      if (samples[i][0] == mode) arrived_ms.push_back(std::stod(samples[i][6]));
+    }
+    ASSERT_EQ(arrived_ms.size(), 20u) << mode;
+    const auto png = out / ("latency-" + std::string(mode) + ".png");
+    const HistogramPicture picture = read_histogram_png(png);
+    EXPECT_EQ(histogram_mismatch(picture, arrived_ms), "") << png;
   }
+  // The summary chart: p50 and p99 of each row of summary.csv, in its order, on a log axis.
+  std::vector<double> summary_bars;
+  for (std::size_t i = 1; i < summary.size(); ++i) {
+    summary_bars.push_back(std::stod(summary[i][3]));
+    summary_bars.push_back(std::stod(summary[i][5]));
+  }
+  EXPECT_EQ(log_bar_chart_mismatch(read_bar_chart_png(out / "latency.png"), summary_bars), "");
   // The bare rounds took turns on the listeners connected before and after relay-lower.
   EXPECT_NE(r.output.find("on the listener connected before relay-lower"), std::string::npos)
       << r.output;

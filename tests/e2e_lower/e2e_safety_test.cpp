@@ -19,6 +19,7 @@
 #include "relay/mecanum/mecanum_kinematics.hpp"
 #include "relay/time_text.hpp"
 #include "test_database.hpp"
+#include "wait_for.hpp"
 
 namespace relay::e2e {
 namespace {
@@ -229,17 +230,16 @@ TEST_F(SafetyEndToEnd, TwoConcurrentWritersCommitInSeqOrderAndEveryRowIsAckedOnc
       tx.commit();
       a_seq = ca.seq;
     });
-    const auto deadline = std::chrono::steady_clock::now() + milliseconds(10000);
-    bool waiting = false;
-    while (!waiting && std::chrono::steady_clock::now() < deadline) {
-      waiting = owner_
-                    .exec(
-                        "SELECT coalesce(wait_event_type, '') = 'Lock' FROM pg_stat_activity "
-                        "WHERE pid = $1",
-                        db::Params().add(a_pid))
-                    .text(0, 0) == "t";
-      if (!waiting) std::this_thread::sleep_for(milliseconds(5));
-    }
+    const bool waiting = wait_for(
+        [&] {
+          return owner_
+                     .exec(
+                         "SELECT coalesce(wait_event_type, '') = 'Lock' FROM pg_stat_activity "
+                         "WHERE pid = $1",
+                         db::Params().add(a_pid))
+                     .text(0, 0) == "t";
+        },
+        milliseconds(10000), milliseconds(5));
     EXPECT_TRUE(waiting) << "A's reservation did not wait for B";
     EXPECT_EQ(a_seq.load(), 0);
     b.exec("COMMIT");
@@ -320,12 +320,9 @@ TEST_F(SafetyEndToEnd, AStopBehindTenThousandPendingRowsReachesTheBusAtOnce) {
   const std::int64_t committed_us = wall_us();  // issue() returns once COMMIT has
   ASSERT_EQ(stop_seq, first + kBacklog);
 
-  std::optional<std::int64_t> on_bus_us;
-  const auto deadline = std::chrono::steady_clock::now() + milliseconds(10000);
-  while (!on_bus_us && std::chrono::steady_clock::now() < deadline) {
-    on_bus_us = all_zero_after(rig_.target_frames(), committed_us);
-    if (!on_bus_us) std::this_thread::sleep_for(milliseconds(2));
-  }
+  const std::optional<std::int64_t> on_bus_us =
+      wait_for_value([&] { return all_zero_after(rig_.target_frames(), committed_us); },
+                     milliseconds(10000), milliseconds(2));
   std::vector<std::int64_t> seqs;
   for (std::int64_t s = first; s <= stop_seq; ++s) seqs.push_back(s);
   const bool all_acked = wait_until_acked(owner_, kRobot, seqs, milliseconds(20000));

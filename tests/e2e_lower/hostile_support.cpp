@@ -4,6 +4,8 @@
 #include <mutex>
 #include <thread>
 
+#include "wait_for.hpp"
+
 namespace relay::e2e {
 
 void drop_command_checks(db::Connection& owner) {
@@ -53,18 +55,16 @@ AckTally tally_acks(db::Connection& conn, std::int32_t robot_id,
 
 bool wait_until_acked(db::Connection& conn, std::int32_t robot_id,
                       const std::vector<std::int64_t>& seqs, std::chrono::milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
   const std::string array = bigint_array(seqs);
-  while (true) {
-    const std::int64_t acked =
-        conn.exec(
-                "SELECT count(*) FROM command_acks WHERE robot_id = $1 AND seq = ANY($2::bigint[])",
-                db::Params().add(robot_id).add(array))
-            .int64(0, 0);
-    if (acked >= static_cast<std::int64_t>(seqs.size())) return true;
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  return wait_for(
+      [&] {
+        return conn.exec(
+                       "SELECT count(*) FROM command_acks WHERE robot_id = $1 AND "
+                       "seq = ANY($2::bigint[])",
+                       db::Params().add(robot_id).add(array))
+                   .int64(0, 0) >= static_cast<std::int64_t>(seqs.size());
+      },
+      limit);
 }
 
 std::int64_t wall_us() {

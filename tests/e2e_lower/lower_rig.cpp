@@ -2,12 +2,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
-#include <thread>
+
+#include "wait_for.hpp"
 
 namespace relay::e2e {
 
@@ -116,12 +118,7 @@ std::optional<AckView> ack_of(db::Connection& conn, std::int32_t robot_id, std::
 
 std::optional<AckView> wait_for_ack(db::Connection& conn, std::int32_t robot_id, std::int64_t seq,
                                     std::chrono::milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (true) {
-    if (auto ack = ack_of(conn, robot_id, seq)) return ack;
-    if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
-    std::this_thread::sleep_for(kPollStep);
-  }
+  return wait_for_value([&] { return ack_of(conn, robot_id, seq); }, limit, kPollStep);
 }
 
 WheelState latest_feedback(db::Connection& conn, std::int32_t robot_id, TimePoint since) {
@@ -162,21 +159,18 @@ WheelWait wait_for_wheels(db::Connection& conn, std::int32_t robot_id,
                           const std::array<double, 4>& expected_rpm, double tolerance_rpm,
                           TimePoint since, std::chrono::milliseconds limit,
                           const std::vector<int>& wheels) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
   WheelWait result;
-  while (true) {
-    result.last = latest_feedback(conn, robot_id, since);
-    result.reached = true;
-    for (int wheel : wheels) {
-      const auto& f = result.last.at(static_cast<std::size_t>(wheel - 1));
-      if (!f || std::fabs(f->velocity_rpm - expected_rpm[static_cast<std::size_t>(wheel - 1)]) >
-                    tolerance_rpm) {
-        result.reached = false;
-      }
-    }
-    if (result.reached || std::chrono::steady_clock::now() > deadline) return result;
-    std::this_thread::sleep_for(kPollStep * 2);
-  }
+  result.reached = wait_for(
+      [&] {
+        result.last = latest_feedback(conn, robot_id, since);
+        return std::all_of(wheels.begin(), wheels.end(), [&](int wheel) {
+          const auto i = static_cast<std::size_t>(wheel - 1);
+          const auto& f = result.last.at(i);
+          return f && std::fabs(f->velocity_rpm - expected_rpm[i]) <= tolerance_rpm;
+        });
+      },
+      limit, kPollStep * 2);
+  return result;
 }
 
 }  // namespace relay::e2e

@@ -2,9 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <boost/asio/io_context.hpp>
 #include <filesystem>
-#include <thread>
 
+#include "run_until.hpp"
 #include "test_database.hpp"
 
 namespace relay::host {
@@ -27,10 +28,10 @@ TEST(CameraPipeline, DetectionsReachTheDatabaseAndTheTargetSteersForwardDecision
   config.max_fps = 50;
   CameraPipeline camera(config, 2, /*last_frame_seq=*/100, outbox);
   camera.start();
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (camera.counters().recognized < 5 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  // The camera runs on threads of its own: nothing runs on this io_context, run_until polls.
+  boost::asio::io_context idle;
+  relay::test::run_until(
+      idle, [&] { return camera.counters().recognized >= 5; }, std::chrono::seconds(30));
   ASSERT_GE(camera.counters().recognized, 5u);
 
   decision::Decision clear;

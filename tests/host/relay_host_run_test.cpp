@@ -15,6 +15,7 @@
 #include "relay/signing/key_files.hpp"
 #include "relay/sim_laser/laser_simulator.hpp"
 #include "relay/sim_world/world.hpp"
+#include "run_until.hpp"
 #include "stored_commands.hpp"
 #include "test_database.hpp"
 #include "test_login.hpp"
@@ -70,6 +71,14 @@ class RelayHostRun : public ::testing::Test {
         .exec("SELECT count(*) FROM laser_scans WHERE robot_id = $1", db::Params().add(kRobot))
         .int64(0, 0);
   }
+  // relay-host runs in its own process: nothing runs on this io_context, so run_until only
+  // polls (a millisecond apart) until the rows are there or the safety limit has passed.
+  void wait_for_stored_scans(db::Connection& conn, std::int64_t count,
+                             std::chrono::milliseconds limit) {
+    boost::asio::io_context idle;
+    relay::test::run_until(
+        idle, [&] { return stored_scans(conn) >= count; }, limit);
+  }
 
   std::filesystem::path dir_;
   Laser laser_;
@@ -98,10 +107,7 @@ TEST_F(RelayHostRun, AKilledRunShowsUncleanAndTheNextRunStartsAfterEverySeqItRec
   db::Connection owner = database.connect();
   {
     cli::ChildProcess host(argv(writer, {}), dir_ / "killed.log");
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (stored_scans(owner) < 20 && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    wait_for_stored_scans(owner, 20, std::chrono::seconds(30));
     ASSERT_GE(stored_scans(owner), 20) << host.output();
     ASSERT_EQ(::kill(host.pid(), SIGKILL), 0);
     EXPECT_EQ(host.wait(std::chrono::seconds(10)), 128 + SIGKILL);
@@ -202,10 +208,7 @@ TEST_F(RelayHostRun, ABoundedRunThatLostTheLaserAfterReachingItExits0) {
       {RELAY_HOST_BINARY, "run", "--db", writer.dsn(), "--robot-id", std::to_string(kRobot),
        "--laser", dropping->address(), "--duration-s", "4", "--summary-json", summary.string()},
       dir_ / "dropped.log");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (stored_scans(owner) == 0 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  wait_for_stored_scans(owner, 1, std::chrono::seconds(20));
   ASSERT_GT(stored_scans(owner), 0) << host.output();
   dropping.reset();  // the sensor goes away and its port with it
   ASSERT_EQ(host.wait(std::chrono::seconds(30)), 0) << host.output();

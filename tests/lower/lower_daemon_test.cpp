@@ -10,6 +10,7 @@
 #include "relay/signing/key_files.hpp"
 #include "relay/time_text.hpp"
 #include "run_until.hpp"
+#include "stored_acks.hpp"
 #include "test_database.hpp"
 
 namespace relay::lower {
@@ -47,6 +48,15 @@ void insert_command(db::Connection& conn, int robot, std::int64_t seq, const std
       "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
       "VALUES ($1, $2, clock_timestamp() + $3 * interval '1 ms', 'mode', $4, $5)",
       p);
+}
+
+// Seqs 1..count of `robot`, all `mode` at 0.2 m/s and valid for 5 s, in one statement.
+void insert_backlog(db::Connection& conn, int robot, int count, const std::string& mode) {
+  conn.exec(
+      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
+      "SELECT $1::int, s, clock_timestamp() + interval '5 s', 'mode', $3::text, 0.2 "
+      "FROM generate_series(1, $2::int) AS s",
+      db::Params().add(robot).add(count).add(mode));
 }
 
 std::int64_t ack_count(db::Connection& conn, int robot) {
@@ -303,14 +313,7 @@ TEST(LowerDaemonOutage, WheelsStopWhenTheDatabaseGoesAwayAndCommandsResumeAfter)
   daemon.stop();
 }
 
-std::string acks_of(db::Connection& admin, int robot) {
-  return std::string(
-      admin
-          .exec("SELECT string_agg(seq || ':' || status, ',' ORDER BY seq) FROM command_acks "
-                "WHERE robot_id = $1",
-                db::Params().add(robot))
-          .text(0, 0));
-}
+using testing::acks_of;
 
 std::string reason_of(db::Connection& admin, int robot, std::int64_t seq) {
   db::Result r = admin.exec("SELECT reason FROM command_acks WHERE robot_id = $1 AND seq = $2",
@@ -400,10 +403,7 @@ TEST_F(LowerDaemonTest, PoisonRowsAreRejectedOneByOneAndTheRobotGoesOn) {
 // (the poll period here is ten minutes: only the continuation can finish it).
 TEST_F(LowerDaemonTest, ABacklogWithoutAValidRowIsReadInTurnsWithoutWaitingForAPoll) {
   db::Connection admin = database_.connect();
-  admin.exec(
-      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
-      "SELECT 1, s, clock_timestamp() + interval '5 s', 'mode', 'moonwalk', 0.2 "
-      "FROM generate_series(1, 2000) AS s");
+  insert_backlog(admin, 1, 2000, "moonwalk");
   LowerDaemonOptions o = options(1, database_.dsn());
   o.poll_period = std::chrono::minutes(10);
   o.notify = false;
@@ -420,10 +420,7 @@ TEST_F(LowerDaemonTest, ABacklogWithoutAValidRowIsReadInTurnsWithoutWaitingForAP
 
 TEST_F(LowerDaemonTest, ABacklogIsSupersededInOneRangeByTheNewestValidRow) {
   db::Connection admin = database_.connect();
-  admin.exec(
-      "INSERT INTO commands (robot_id, seq, expires_at, kind, mode, speed_mps) "
-      "SELECT 1, s, clock_timestamp() + interval '5 s', 'mode', 'forward', 0.2 "
-      "FROM generate_series(1, 3000) AS s");
+  insert_backlog(admin, 1, 3000, "forward");
   insert_command(admin, 1, 3001, "stop", 0.0);
   insert_command(admin, 1, 3002, "moonwalk", 0.2);
   LowerDaemon daemon(io_, options(1, database_.dsn()), validator(1), output_);

@@ -7,6 +7,7 @@
 
 #include "relay/db/migrator.hpp"
 #include "relay/time_text.hpp"
+#include "stored_acks.hpp"
 #include "test_database.hpp"
 
 namespace relay::lower {
@@ -23,6 +24,23 @@ void insert_commands(db::Connection& conn, std::int32_t robot, int count) {
   }
 }
 
+// A fresh database with `commands` stop rows 1..commands for `robot` (acks need their rows), and
+// a writer for that robot. Logging at `log_level`: tests that cause errors on purpose mute them.
+struct WriterOnFreshDatabase {
+  WriterOnFreshDatabase(std::int32_t robot, int commands,
+                        spdlog::level::level_enum log_level = spdlog::level::warn)
+      : quiet(log_level),
+        rows_inserted((insert_commands(admin, robot, commands), true)),
+        writer(database.dsn(), robot) {}
+  struct LogLevel {
+    explicit LogLevel(spdlog::level::level_enum level) { spdlog::set_level(level); }
+  } quiet;
+  testing::TestDatabase database;
+  db::Connection admin = database.connect();
+  bool rows_inserted;  // before the writer starts
+  RecordWriter writer;
+};
+
 AckRow ack(std::int64_t seq) {
   return {seq, AckStatus::kExecuted, "", now_us(), now_us()};
 }
@@ -35,11 +53,9 @@ FeedbackRow feedback(int wheel, double rpm) {
 }
 
 TEST(RecordWriter, StoresAcksOnceEachAndFeedbackInTheBackground) {
-  spdlog::set_level(spdlog::level::warn);
-  testing::TestDatabase database;
-  db::Connection admin = database.connect();
-  insert_commands(admin, 3, 5);
-  RecordWriter writer(database.dsn(), 3);
+  WriterOnFreshDatabase on(3, 5);
+  db::Connection& admin = on.admin;
+  RecordWriter& writer = on.writer;
   writer.add_acks({ack(1), ack(2)});
   writer.add_acks({ack(3), ack(2)});  // a repeated ack (a retried batch) is not stored twice
   writer.add_feedback({feedback(1, 10.0), feedback(2, 20.0)});
@@ -57,10 +73,9 @@ TEST(RecordWriter, StoresAcksOnceEachAndFeedbackInTheBackground) {
 // A history batch sent again after a lost reply (its first commit went through) is not refused
 // on the primary key: the rows already stored are skipped and the new ones kept.
 TEST(RecordWriter, AHistoryBatchSentAgainKeepsItsNewRows) {
-  spdlog::set_level(spdlog::level::warn);
-  testing::TestDatabase database;
-  db::Connection admin = database.connect();
-  RecordWriter writer(database.dsn(), 4);
+  WriterOnFreshDatabase on(4, 0);
+  db::Connection& admin = on.admin;
+  RecordWriter& writer = on.writer;
   const FeedbackRow first = feedback(1, 10.0);
   const OdometryRow pose{now_us(), 1.0, 0.5, 0.1, {0.2, 0.0, 0.0}};
   writer.add_feedback({first, feedback(2, 20.0)});
@@ -116,23 +131,14 @@ TEST(RecordWriter, KeepsEveryAckThroughAServerOutageAndBoundsTheFeedback) {
   EXPECT_EQ(writer.stats().feedback_dropped, 2);
 }
 
-std::string acks_of(db::Connection& admin, std::int32_t robot) {
-  return std::string(
-      admin
-          .exec("SELECT string_agg(seq || ':' || status, ',' ORDER BY seq) FROM command_acks "
-                "WHERE robot_id = $1",
-                db::Params().add(robot))
-          .text(0, 0));
-}
+using testing::acks_of;
 
 // Issue 10, defect 5: everything older than the newest valid row is acked superseded in one
 // statement, after the individual acks queued before it, and never twice.
 TEST(RecordWriter, ARangeAckSupersedesEveryRowWithoutAnAckInOneStatement) {
-  spdlog::set_level(spdlog::level::warn);
-  testing::TestDatabase database;
-  db::Connection admin = database.connect();
-  insert_commands(admin, 5, 10);
-  RecordWriter writer(database.dsn(), 5);
+  WriterOnFreshDatabase on(5, 10);
+  db::Connection& admin = on.admin;
+  RecordWriter& writer = on.writer;
   AckRow rejected3{3, AckStatus::kRejected, "unknown movement mode", now_us(), std::nullopt};
   writer.add_acks(
       {rejected3, ack(7), SupersededRange{0, 9, "superseded by seq 9", now_us()}, ack(9)});
@@ -153,11 +159,9 @@ TEST(RecordWriter, ARangeAckSupersedesEveryRowWithoutAnAckInOneStatement) {
 // Issue 10, item 8: the database refuses acks timed far in its future. Such an ack used to be
 // retried forever, holding back every ack after it; now it is stored with the database's clock.
 TEST(RecordWriter, AnAckTheDatabaseRefusesForItsTimesIsStoredWithTheDatabaseClock) {
-  spdlog::set_level(spdlog::level::off);
-  testing::TestDatabase database;
-  db::Connection admin = database.connect();
-  insert_commands(admin, 6, 5);
-  RecordWriter writer(database.dsn(), 6);
+  WriterOnFreshDatabase on(6, 5, spdlog::level::off);
+  db::Connection& admin = on.admin;
+  RecordWriter& writer = on.writer;
   const TimePoint robot_clock_ahead = now_us() + std::chrono::hours(2);
   writer.add_acks(
       {ack(1), AckRow{2, AckStatus::kExecuted, "", robot_clock_ahead, robot_clock_ahead}, ack(3),
@@ -185,11 +189,9 @@ TEST(RecordWriter, AnAckTheDatabaseRefusesForItsTimesIsStoredWithTheDatabaseCloc
 // Issue 10, defect 3: a row committed below seqs the robot has handled (the owner inserting
 // late, bypassing issue_command) is found by the sweep and acked superseded with why.
 TEST(RecordWriter, TheLateRowSweepAcksRowsBelowTheHandledSeqsWithinItsWindow) {
-  spdlog::set_level(spdlog::level::off);
-  testing::TestDatabase database;
-  db::Connection admin = database.connect();
-  insert_commands(admin, 7, 8);
-  RecordWriter writer(database.dsn(), 7);
+  WriterOnFreshDatabase on(7, 8, spdlog::level::off);
+  db::Connection& admin = on.admin;
+  RecordWriter& writer = on.writer;
   writer.add_acks({ack(1), ack(3), ack(5), ack(6), ack(7)});
   writer.add_acks({LateRowSweep{7, 4}});  // seqs 4..7 only
   ASSERT_TRUE(writer.flush(milliseconds(10000)));

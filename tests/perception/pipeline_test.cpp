@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "relay/perception/overlay.hpp"
 #include "relay/perception/perception_pipeline.hpp"
@@ -11,6 +15,61 @@
 
 namespace relay::perception {
 namespace {
+
+// overlay.cpp outlines a recognized target in pure green (0, 220, 0), the only colour it draws
+// with more green than red and blue: a pixel the overlay changed is of the outline when its
+// change is mostly green (anti-aliasing blends it with the frame; a grasp bin's white edge drawn
+// over it lightens it, adding as much blue and red as green), and green is its largest channel.
+bool outline_green(const cv::Vec3b& drawn, const cv::Vec3b& frame) {
+  const int b = drawn[0] - frame[0], g = drawn[1] - frame[1], r = drawn[2] - frame[2];
+  return g - std::max(b, r) > 40 && drawn[1] > std::max(drawn[0], drawn[2]);
+}
+
+double distance_to_segment(cv::Point2f p, cv::Point2f a, cv::Point2f b) {
+  const cv::Point2f ab = b - a;
+  const float t = std::clamp((p - a).dot(ab) / std::max(ab.dot(ab), 1e-6f), 0.0f, 1.0f);
+  return cv::norm(p - (a + t * ab));
+}
+
+// "" when the overlay's green outline runs along every edge of `corners` and nowhere else.
+std::string target_outline_mismatch(const cv::Mat& overlay, const cv::Mat& frame,
+                                    const std::array<cv::Point2f, 4>& corners) {
+  cv::Mat frame_bgr;
+  if (frame.channels() == 1) {
+    cv::cvtColor(frame, frame_bgr, cv::COLOR_GRAY2BGR);
+  } else {
+    frame_bgr = frame;
+  }
+  constexpr double kNearPx = 4.0;  // a 2 px anti-aliased line, and rounding
+  std::array<int, 4> along{};
+  for (int r = 0; r < overlay.rows; ++r) {
+    for (int c = 0; c < overlay.cols; ++c) {
+      if (!outline_green(overlay.at<cv::Vec3b>(r, c), frame_bgr.at<cv::Vec3b>(r, c))) continue;
+      const cv::Point2f p(static_cast<float>(c), static_cast<float>(r));
+      bool near = false;
+      for (int e = 0; e < 4; ++e) {
+        if (distance_to_segment(p, corners[e], corners[(e + 1) % 4]) <= kNearPx) {
+          ++along[e];
+          near = true;
+        }
+      }
+      if (!near) {
+        const cv::Vec3b v = overlay.at<cv::Vec3b>(r, c);
+        return "green (" + std::to_string(v[0]) + "," + std::to_string(v[1]) + "," +
+               std::to_string(v[2]) + ") at (" + std::to_string(c) + ", " + std::to_string(r) +
+               "), away from the target's edges";
+      }
+    }
+  }
+  for (int e = 0; e < 4; ++e) {
+    const double length = cv::norm(corners[(e + 1) % 4] - corners[e]);
+    if (along[e] < length) {
+      return "edge " + std::to_string(e) + " (" + std::to_string(length) + " px) has only " +
+             std::to_string(along[e]) + " green pixels along it";
+    }
+  }
+  return "";
+}
 
 TEST(PerceptionPipeline, ReportsTargetMotionAndGraspForEveryFrame) {
   RELAY_REQUIRE_SAMPLE("box.png");
@@ -87,9 +146,13 @@ TEST(PerceptionPipeline, ProcessReportsEachStageAndWritesOverlays) {
   EXPECT_FALSE(std::filesystem::exists(dir / "overlay_000001.png"));
   const cv::Mat written = cv::imread((dir / "overlay_000002.png").string());
   EXPECT_EQ(written.size(), cv::Size(640, 480));
-  // The overlay marks something: it differs from the frame.
-  EXPECT_GT(cv::norm(draw_overlay(synth.render(2).image, last), synth.render(2).image, cv::NORM_L1),
-            0.0);
+  // The file is the overlay of frame 2 with its report (PNG is lossless) ...
+  const cv::Mat drawn = draw_overlay(synth.render(2).image, last);
+  ASSERT_EQ(written.size(), drawn.size());
+  EXPECT_EQ(cv::norm(written, drawn, cv::NORM_INF), 0.0);
+  // ... and it outlines the recognized target where the recognizer found it.
+  EXPECT_EQ(target_outline_mismatch(written, synth.render(2).image, last.track.recognition.corners),
+            "");
   EXPECT_THROW(write_overlay_png("/nonexistent/dir/x.png", synth.render(2).image, last),
                std::runtime_error);
   std::filesystem::remove_all(dir);
