@@ -6,6 +6,8 @@ add_library(relay_db
   src/connection.cpp
   src/transaction.cpp
   src/copy_in.cpp
+  src/array_text.cpp
+  src/copy_stream.cpp
   src/copy_writer.cpp
   src/binary_copy_writer.cpp
   src/staged_copy.cpp

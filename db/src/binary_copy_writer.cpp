@@ -5,13 +5,10 @@
 #include <bit>
 #include <limits>
 
-#include "copy_in.hpp"
-
 namespace relay::db {
 
 namespace {
 
-constexpr std::size_t kFlushBytes = 256 * 1024;
 // "PGCOPY\n\377\r\n\0": the signature, built to be mangled by any newline or 8-bit conversion.
 constexpr char kSignature[] = {'P', 'G', 'C', 'O', 'P', 'Y', '\n', '\377', '\r', '\n', '\0'};
 constexpr std::uint32_t kInt4Oid = 23;
@@ -20,31 +17,20 @@ constexpr std::uint32_t kFloat8Oid = 701;
 }  // namespace
 
 BinaryCopyWriter::BinaryCopyWriter(Connection& conn, const std::string& copy_sql, int columns)
-    : conn_(conn), columns_(columns) {
+    : CopyStream(conn, columns) {
   if (columns < 1 || columns > std::numeric_limits<std::int16_t>::max()) {
     throw DbError("binary COPY needs 1.." +
                   std::to_string(std::numeric_limits<std::int16_t>::max()) + " columns");
   }
-  const Result r = copy_in::start(conn_, copy_sql);
+  const Result r = start(copy_sql, 16384);
   if (PQbinaryTuples(r.get()) != 1) {
     // The server expects text: end the COPY it started, storing nothing.
-    copy_in::abort(conn_, "not a binary COPY");
+    abort("not a binary COPY");
     throw DbError("\"" + copy_sql + "\" is not a binary COPY (add (FORMAT binary))");
   }
-  buffer_.reserve(kFlushBytes + 16384);
   buffer_.append(kSignature, sizeof kSignature);
   put32(0);  // flags: no OIDs
   put32(0);  // header extension length
-}
-
-BinaryCopyWriter::~BinaryCopyWriter() {
-  if (active_) {
-    try {
-      abort("binary copy writer destroyed before finish()");
-    } catch (const DbError&) {
-      // The connection is already broken; the server drops the unfinished COPY with it.
-    }
-  }
 }
 
 void BinaryCopyWriter::put16(std::uint16_t v) {
@@ -163,44 +149,11 @@ BinaryCopyWriter& BinaryCopyWriter::null() {
   return *this;
 }
 
-void BinaryCopyWriter::end_row() {
-  if (fields_in_row_ != columns_) {
-    const std::string what = "COPY row " + std::to_string(rows_ + 1) + " has " +
-                             std::to_string(fields_in_row_) + " fields, expected " +
-                             std::to_string(columns_);
-    abort(what);
-    throw DbError(what + "; nothing of this COPY was stored");
-  }
-  fields_in_row_ = 0;
-  ++rows_;
-  if (buffer_.size() >= kFlushBytes) flush();
-}
-
-void BinaryCopyWriter::flush() {
-  if (buffer_.empty()) return;
-  try {
-    copy_in::send(conn_, buffer_);
-  } catch (const ConnectionError&) {
-    active_ = false;
-    throw;
-  }
-  buffer_.clear();
-}
-
 std::int64_t BinaryCopyWriter::finish() {
   if (!active_) throw DbError("COPY already finished or aborted");
   if (fields_in_row_ != 0) end_row();
-  put16(0xFFFF);  // the trailer: a field count of -1
-  flush();
-  active_ = false;
-  return copy_in::end(conn_);
-}
-
-void BinaryCopyWriter::abort(const std::string& reason) {
-  if (!active_) return;
-  active_ = false;
-  buffer_.clear();
-  copy_in::abort(conn_, reason);
+  // The trailer: a field count of -1.
+  return finish_with(std::string_view("\xff\xff", 2));
 }
 
 }  // namespace relay::db

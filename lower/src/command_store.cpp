@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "relay/db/array_text.hpp"
 #include "relay/db/command_sql.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/staged_copy.hpp"
@@ -64,25 +65,6 @@ TimePoint database_clock(std::string_view text) {
 std::optional<std::string_view> optional_column(const db::Result& r, int row, int col) {
   if (r.is_null(row, col)) return std::nullopt;
   return r.text(row, col);
-}
-
-// A PostgreSQL array literal, every element quoted (so any text survives) or NULL.
-std::string array_literal(const std::vector<std::optional<std::string>>& elements) {
-  std::string out = "{";
-  for (std::size_t i = 0; i < elements.size(); ++i) {
-    if (i) out += ',';
-    if (!elements[i]) {
-      out += "NULL";
-      continue;
-    }
-    out += '"';
-    for (const char ch : *elements[i]) {
-      if (ch == '"' || ch == '\\') out += '\\';
-      out += ch;
-    }
-    out += '"';
-  }
-  return out + "}";
 }
 
 std::string with_refusal(const std::string& reason, const std::optional<std::string>& refused) {
@@ -179,18 +161,17 @@ FetchedCommands CommandStore::fetch(std::int64_t after, const SeqRanges& handled
 AckCounts CommandStore::write_ack_rows(const std::vector<const AckRow*>& rows) {
   AckCounts counts;
   if (rows.empty()) return counts;
-  std::vector<std::optional<std::string>> seqs, statuses, reasons, received, executed;
+  db::ArrayText seqs, statuses, reasons, received, executed;
   for (const AckRow* a : rows) {
-    seqs.emplace_back(std::to_string(a->seq));
-    statuses.emplace_back(std::string(to_string(a->status)));
-    reasons.emplace_back(a->reason);
-    received.emplace_back(to_timestamptz(a->received_at));
-    executed.emplace_back(a->executed_at ? std::optional(to_timestamptz(*a->executed_at))
-                                         : std::nullopt);
+    seqs.add(a->seq);
+    statuses.add(to_string(a->status));
+    reasons.add(a->reason);
+    received.add(to_timestamptz(a->received_at));
+    executed.add(a->executed_at ? std::optional(to_timestamptz(*a->executed_at)) : std::nullopt);
   }
   db::Params p;
-  p.add(robot_id_).add(array_literal(seqs)).add(array_literal(statuses));
-  p.add(array_literal(reasons)).add(array_literal(received)).add(array_literal(executed));
+  p.add(robot_id_).add(seqs.str()).add(statuses.str());
+  p.add(reasons.str()).add(received.str()).add(executed.str());
   conn_.exec_prepared("lower_acks", p);
   counts.acks = static_cast<std::int64_t>(rows.size());
   return counts;
@@ -271,22 +252,9 @@ void CommandStore::write_feedback(const std::vector<FeedbackRow>& rows) {
   db::CopyWriter& copy = staged.rows();
   for (const FeedbackRow& f : rows) {
     copy.field(robot_id_).field(to_timestamptz(f.time)).field(f.wheel).field(f.velocity_rpm);
-    if (f.target_rpm)
-      copy.field(*f.target_rpm);
-    else
-      copy.null();
-    if (f.statusword)
-      copy.field(*f.statusword);
-    else
-      copy.null();
-    if (f.fault_code)
-      copy.field(*f.fault_code);
-    else
-      copy.null();
-    if (f.fault_text.empty())
-      copy.null();
-    else
-      copy.field(f.fault_text);
+    copy.field(f.target_rpm).field(f.statusword).field(f.fault_code);
+    // No fault text is NULL, not the empty string.
+    copy.field(f.fault_text.empty() ? std::nullopt : std::optional<std::string>(f.fault_text));
     copy.end_row();
   }
   staged.finish();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "relay/db/array_text.hpp"
+
 namespace relay::lower {
 
 namespace {
@@ -51,19 +53,15 @@ std::int64_t SeqRanges::absorb_into(std::int64_t floor) {
 }
 
 std::string SeqRanges::lo_array() const {
-  std::string out = "{";
-  for (std::size_t i = 0; i < ranges_.size(); ++i) {
-    out += (i ? "," : "") + std::to_string(ranges_[i].lo);
-  }
-  return out + "}";
+  db::ArrayText out;
+  for (const SeqRange& r : ranges_) out.add(r.lo);
+  return out.str();
 }
 
 std::string SeqRanges::hi_array() const {
-  std::string out = "{";
-  for (std::size_t i = 0; i < ranges_.size(); ++i) {
-    out += (i ? "," : "") + std::to_string(ranges_[i].hi);
-  }
-  return out + "}";
+  db::ArrayText out;
+  for (const SeqRange& r : ranges_) out.add(r.hi);
+  return out.str();
 }
 
 }  // namespace relay::lower

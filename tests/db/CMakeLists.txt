@@ -8,6 +8,7 @@ target_compile_definitions(relay_test_database PUBLIC
   RELAY_SCHEMA_DIR_FOR_TESTS="${PROJECT_SOURCE_DIR}/schema")
 
 add_executable(db_tests
+  array_text_test.cpp
   migrator_test.cpp
   copy_pipeline_test.cpp
   connection_test.cpp

@@ -328,12 +328,11 @@ void RobotHistory::generate(std::int64_t from_us, std::int64_t to_us, bool with_
       d.kind = "target";
       d.time = at(start_, t_us);
       box(bearing, dist, 0.3, 0.3, d);
-      d.has_corners = true;
-      d.corners = {double(d.box_x), double(d.box_y),           double(d.box_x + d.box_w),
-                   double(d.box_y), double(d.box_x + d.box_w), double(d.box_y + d.box_h),
-                   double(d.box_x), double(d.box_y + d.box_h)};
+      d.corners =
+          std::vector<double>{double(d.box_x), double(d.box_y),           double(d.box_x + d.box_w),
+                              double(d.box_y), double(d.box_x + d.box_w), double(d.box_y + d.box_h),
+                              double(d.box_x), double(d.box_y + d.box_h)};
       d.score = 0.92;
-      d.has_inliers = true;
       d.inliers = 30 + static_cast<int>(120 / dist);
       out.detections.push_back(std::move(d));
     }
@@ -378,7 +377,6 @@ void RobotHistory::generate(std::int64_t from_us, std::int64_t to_us, bool with_
       ack.reason = "drive fault";
     } else {
       ack.status = "executed";
-      ack.has_executed = true;
       ack.executed_at = ack.received_at +
                         std::chrono::microseconds(500 + static_cast<std::int64_t>(r >> 40) % 1500);
     }

@@ -6,6 +6,7 @@
 // three load methods all see exactly the same rows).
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,7 +54,7 @@ struct MotorRow {
   std::string fault_text;
 };
 
-// box_*, score, inliers and corners are NULL when the flag says so.
+// corners and inliers are NULL when absent.
 struct DetectionRow {
   std::int32_t robot_id = 0;
   std::int64_t frame_seq = 0;
@@ -61,11 +62,9 @@ struct DetectionRow {
   std::int32_t idx = 0;
   TimePoint time{};
   std::int32_t box_x = 0, box_y = 0, box_w = 0, box_h = 0;
-  bool has_corners = false;
-  std::vector<double> corners;
+  std::optional<std::vector<double>> corners;
   double score = 0;
-  bool has_inliers = false;
-  std::int32_t inliers = 0;
+  std::optional<std::int32_t> inliers;
 };
 
 struct EventRow {
@@ -85,15 +84,14 @@ struct CommandRow {
   std::string rule;
 };
 
-// executed_at is NULL when has_executed is false (a rejected command).
+// executed_at is NULL for a rejected command.
 struct AckRow {
   std::int32_t robot_id = 0;
   std::int64_t seq = 0;
   std::string status;
   std::string reason;
   TimePoint received_at{};
-  bool has_executed = false;
-  TimePoint executed_at{};
+  std::optional<TimePoint> executed_at;
 };
 
 // Everything one robot recorded in one window of time.

@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "relay/db/array_text.hpp"
 #include "relay/db/binary_copy_writer.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/transaction.hpp"
@@ -70,15 +71,15 @@ std::string hex_bytea(const std::vector<std::uint8_t>& bytes) {
   return out;
 }
 
-std::string float_array(const std::vector<double>& values) {
-  std::string out = "{";
-  std::array<char, 32> buf{};
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (i) out += ',';
-    const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), values[i]);
-    out.append(buf.data(), end);
-  }
-  return out + "}";
+// f(value), or nothing when there is no value: for the optional columns of COPY text.
+template <typename T, typename F>
+auto map_optional(const std::optional<T>& value, F f) -> std::optional<decltype(f(*value))> {
+  if (!value) return std::nullopt;
+  return f(*value);
+}
+
+std::optional<std::string> corners_text(const std::optional<std::vector<double>>& corners) {
+  return map_optional(corners, [](const std::vector<double>& c) { return db::format_array(c); });
 }
 
 // COPY text rows into a file, escaped by db::CopyWriter's own escaping, so that psql reads
@@ -112,6 +113,10 @@ class TextFileSink {
     separator();
     buffer_ += "\\N";
     return *this;
+  }
+  template <typename T>
+  TextFileSink& field(const std::optional<T>& value) {
+    return value ? field(*value) : null();
   }
   void end_row() {
     buffer_.push_back('\n');
@@ -180,18 +185,7 @@ void encode_text(std::size_t table, const HistoryChunk& chunk, Sink& sink) {
       for (const DetectionRow& d : chunk.detections) {
         sink.field(d.robot_id).field(d.frame_seq).field(d.kind).field(d.idx);
         sink.field(to_timestamptz(d.time)).field(d.box_x).field(d.box_y).field(d.box_w);
-        sink.field(d.box_h);
-        if (d.has_corners) {
-          sink.field(float_array(d.corners));
-        } else {
-          sink.null();
-        }
-        sink.field(d.score);
-        if (d.has_inliers) {
-          sink.field(d.inliers);
-        } else {
-          sink.null();
-        }
+        sink.field(d.box_h).field(corners_text(d.corners)).field(d.score).field(d.inliers);
         sink.end_row();
       }
       break;
@@ -213,11 +207,7 @@ void encode_text(std::size_t table, const HistoryChunk& chunk, Sink& sink) {
       for (const AckRow& a : chunk.acks) {
         sink.field(a.robot_id).field(a.seq).field(a.status).field(a.reason);
         sink.field(to_timestamptz(a.received_at));
-        if (a.has_executed) {
-          sink.field(to_timestamptz(a.executed_at));
-        } else {
-          sink.null();
-        }
+        sink.field(map_optional(a.executed_at, [](TimePoint t) { return to_timestamptz(t); }));
         sink.end_row();
       }
       break;
@@ -289,17 +279,8 @@ void encode_binary(std::size_t table, const HistoryChunk& chunk, db::BinaryCopyW
       for (const DetectionRow& d : chunk.detections) {
         copy.int4(d.robot_id).int8(d.frame_seq).text(d.kind).int4(d.idx).timestamptz(d.time);
         copy.int4(d.box_x).int4(d.box_y).int4(d.box_w).int4(d.box_h);
-        if (d.has_corners) {
-          copy.float8_array(d.corners);
-        } else {
-          copy.null();
-        }
-        copy.float8(d.score);
-        if (d.has_inliers) {
-          copy.int4(d.inliers);
-        } else {
-          copy.null();
-        }
+        copy.value_or_null(d.corners, &db::BinaryCopyWriter::float8_array).float8(d.score);
+        copy.value_or_null(d.inliers, &db::BinaryCopyWriter::int4);
         copy.end_row();
       }
       break;
@@ -321,11 +302,7 @@ void encode_binary(std::size_t table, const HistoryChunk& chunk, db::BinaryCopyW
       for (const AckRow& a : chunk.acks) {
         copy.int4(a.robot_id).int8(a.seq).text(a.status).text(a.reason);
         copy.timestamptz(a.received_at);
-        if (a.has_executed) {
-          copy.timestamptz(a.executed_at);
-        } else {
-          copy.null();
-        }
+        copy.value_or_null(a.executed_at, &db::BinaryCopyWriter::timestamptz);
         copy.end_row();
       }
       break;
@@ -445,14 +422,11 @@ void run_psql_job(const std::filesystem::path& script) {
 }
 
 std::vector<std::string> other_history_tables(db::Connection& conn) {
-  std::vector<std::string> loaded(kLoadedTables.begin(), kLoadedTables.end());
-  std::string list = "{";
-  for (std::size_t t = 0; t < loaded.size(); ++t) list += (t ? "," : "") + loaded[t];
-  list += "}";
+  const std::vector<std::string> loaded(kLoadedTables.begin(), kLoadedTables.end());
   db::Result r = conn.exec(
       "SELECT table_name::text FROM history_tables WHERE NOT table_name::text = ANY ($1::text[]) "
       "ORDER BY 1",
-      db::Params().add(list));
+      db::Params().add(db::format_array(loaded)));
   std::vector<std::string> out;
   for (int i = 0; i < r.rows(); ++i) out.emplace_back(r.text(i, 0));
   return out;

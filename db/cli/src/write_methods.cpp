@@ -5,6 +5,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "relay/db/array_text.hpp"
 #include "relay/db/binary_copy_writer.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/copy_writer.hpp"
@@ -145,13 +146,12 @@ class MultiRowInsert final : public PersistentMethod {
   std::size_t prepared_rows_ = 0;
 };
 
-std::string int_array(const std::vector<ScanPoint>& points, std::int32_t ScanPoint::*field) {
-  std::string out = "{";
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (i) out += ',';
-    out += std::to_string(points[i].*field);
-  }
-  return out + "}";
+// One member of every point as array text, e.g. the ranges as "{900,400,19}".
+template <typename Field>
+std::string point_array(const std::vector<ScanPoint>& points, Field ScanPoint::*field) {
+  db::ArrayText out;
+  for (const ScanPoint& p : points) out.add(p.*field);
+  return out.str();
 }
 
 class UnnestArrays final : public PersistentMethod {
@@ -169,21 +169,11 @@ class UnnestArrays final : public PersistentMethod {
                        "$4::integer[], $5::integer[], $6::varchar(50)[]) AS u(s, d, ts, t)");
   }
   void write(const Transmission& t) override {
-    std::string times = "{";
-    for (std::size_t i = 0; i < t.points.size(); ++i) {
-      if (i) times += ',';
-      times += '"';
-      for (char c : t.points[i].time) {
-        if (c == '"' || c == '\\') times += '\\';
-        times += c;
-      }
-      times += '"';
-    }
-    times += '}';
     db::Params params;
-    params.add(t.robot_id).add(t.scan_seq).add(int_array(t.points, &ScanPoint::step));
-    params.add(int_array(t.points, &ScanPoint::data_mm));
-    params.add(int_array(t.points, &ScanPoint::timestamp_ms)).add(times);
+    params.add(t.robot_id).add(t.scan_seq).add(point_array(t.points, &ScanPoint::step));
+    params.add(point_array(t.points, &ScanPoint::data_mm));
+    params.add(point_array(t.points, &ScanPoint::timestamp_ms));
+    params.add(point_array(t.points, &ScanPoint::time));
     conn().exec_prepared("insert_unnest", params);
   }
 };
@@ -307,7 +297,7 @@ class ArrayRow final : public PersistentMethod {
     db::Params params;
     params.add(t.robot_id).add(t.scan_seq).add(t.sensor_time_ms).add(t.host_time);
     params.add(t.points.front().step).add(t.points.back().step);
-    params.add(int_array(t.points, &ScanPoint::data_mm));
+    params.add(point_array(t.points, &ScanPoint::data_mm));
     conn().exec_prepared("insert_scan", params);
   }
 };

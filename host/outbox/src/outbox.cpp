@@ -2,9 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
-#include <array>
-#include <charconv>
+#include <optional>
+#include <string>
 
+#include "relay/db/array_text.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/staged_copy.hpp"
 #include "relay/db/transaction.hpp"
@@ -34,14 +35,6 @@ std::string bytea_hex(const std::vector<std::uint8_t>& bytes) {
     out += kDigits[b & 15];
   }
   return out;
-}
-
-void optional_field(db::CopyWriter& copy, const std::optional<double>& v) {
-  if (v) {
-    copy.field(*v);
-  } else {
-    copy.null();
-  }
 }
 
 // Runs `body` in one transaction. A data error (the server refuses a row) rolls it back and
@@ -413,16 +406,12 @@ Outbox::SensorWritten Outbox::write_scans(db::Connection& conn, std::span<const 
       copy.null().null().null();
     }
     copy.field(bytea_hex(pack_scan_values(s.ranges_mm)));
-    if (s.intensities.empty()) {
-      copy.null();
-    } else {
-      copy.field(bytea_hex(pack_scan_values(s.intensities)));
-    }
-    if (s.sensor_time) {
-      copy.field(to_timestamptz(*s.sensor_time));
-    } else {
-      copy.null();
-    }
+    // No intensities recorded is NULL, not an empty packed array.
+    copy.field(s.intensities.empty()
+                   ? std::nullopt
+                   : std::optional<std::string>(bytea_hex(pack_scan_values(s.intensities))));
+    copy.field(s.sensor_time ? std::optional<std::string>(to_timestamptz(*s.sensor_time))
+                             : std::nullopt);
     copy.field(s.clock_offset_ms).field(s.clock_drift_ppm);
     copy.end_row();
   }
@@ -455,30 +444,12 @@ Outbox::SensorWritten Outbox::write_detections(db::Connection& conn,
     copy.field(d.robot_id).field(d.frame_seq).field(d.kind).field(d.idx);
     copy.field(to_timestamptz(d.time));
     for (int k = 0; k < 4; ++k) {
-      if (d.box) {
-        copy.field((*d.box)[k]);
-      } else {
-        copy.null();
-      }
+      copy.field(d.box ? std::optional((*d.box)[k]) : std::nullopt);
     }
-    if (d.corners.empty()) {
-      copy.null();
-    } else {
-      std::string corners = "{";
-      std::array<char, 32> buf{};
-      for (std::size_t i = 0; i < d.corners.size(); ++i) {
-        if (i) corners += ',';
-        const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), d.corners[i]);
-        corners.append(buf.data(), end);
-      }
-      copy.field(corners + "}");
-    }
-    optional_field(copy, d.score);
-    if (d.inliers) {
-      copy.field(*d.inliers);
-    } else {
-      copy.null();
-    }
+    // No corners is NULL, not the empty array.
+    copy.field(d.corners.empty() ? std::nullopt
+                                 : std::optional<std::string>(db::format_array(d.corners)));
+    copy.field(d.score).field(d.inliers);
     copy.end_row();
   }
   const std::int64_t inserted = staged.finish();

@@ -1,11 +1,11 @@
 #include "relay/sim_laser/scan_replay.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "relay/db/array_text.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/params.hpp"
 #include "relay/db/result.hpp"
@@ -18,39 +18,10 @@ namespace {
 
 using relay::sim_world::LaserGeometry;
 
-[[noreturn]] void bad_array(std::string_view text, const std::string& why) {
-  const std::string shown =
-      text.size() > 60 ? std::string(text.substr(0, 60)) + "..." : std::string(text);
-  throw std::invalid_argument("integer array '" + shown + "': " + why);
-}
-
 }  // namespace
 
 std::vector<std::uint32_t> parse_int_array(std::string_view text) {
-  if (text.size() < 2 || text.front() != '{' || text.back() != '}') {
-    bad_array(text, "expected {v1,v2,...}");
-  }
-  std::vector<std::uint32_t> values;
-  std::string_view body = text.substr(1, text.size() - 2);
-  if (body.empty()) return values;
-  values.reserve(body.size() / 4 + 1);
-  std::size_t begin = 0;
-  while (true) {
-    const std::size_t end = std::min(body.find(',', begin), body.size());
-    const std::string_view item = body.substr(begin, end - begin);
-    if (item == "NULL")
-      bad_array(text, "NULL element at position " + std::to_string(values.size()));
-    std::uint32_t value = 0;
-    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
-    if (item.empty() || ec != std::errc{} || ptr != item.data() + item.size()) {
-      bad_array(text, "element " + std::to_string(values.size()) + " '" + std::string(item) +
-                          "' is not an unsigned 32-bit integer");
-    }
-    values.push_back(value);
-    if (end == body.size()) break;
-    begin = end + 1;
-  }
-  return values;
+  return db::parse_array<std::uint32_t>(text);
 }
 
 std::vector<RecordedScan> load_recorded_scans(db::Connection& connection,

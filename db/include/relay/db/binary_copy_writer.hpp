@@ -1,12 +1,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 
-#include "relay/db/connection.hpp"
 #include "relay/command.hpp"
+#include "relay/db/connection.hpp"
+#include "relay/db/copy_stream.hpp"
 
 namespace relay::db {
 
@@ -16,14 +18,11 @@ namespace relay::db {
 // the column's type (int4 into integer, int2 into smallint, ...): the server reads the bytes
 // without conversion and rejects a wrong width. Like CopyWriter, the whole COPY is one
 // statement: a malformed row aborts it and none of its rows is stored.
-class BinaryCopyWriter {
+class BinaryCopyWriter : public CopyStream {
  public:
   // `copy_sql` is the COPY statement including "(FORMAT binary)"; `columns` is how many fields
   // every row must have.
   BinaryCopyWriter(Connection& conn, const std::string& copy_sql, int columns);
-  BinaryCopyWriter(const BinaryCopyWriter&) = delete;
-  BinaryCopyWriter& operator=(const BinaryCopyWriter&) = delete;
-  ~BinaryCopyWriter();
 
   BinaryCopyWriter& int2(std::int16_t value);
   BinaryCopyWriter& int4(std::int32_t value);
@@ -43,15 +42,17 @@ class BinaryCopyWriter {
   BinaryCopyWriter& int4_array(std::span<const std::int32_t> values);
   BinaryCopyWriter& float8_array(std::span<const double> values);
   BinaryCopyWriter& null();
+  // The value written by `put` (e.g. &BinaryCopyWriter::int4), or NULL when there is none.
+  template <typename T, typename Value>
+  BinaryCopyWriter& value_or_null(const std::optional<Value>& value,
+                                  BinaryCopyWriter& (BinaryCopyWriter::*put)(T)) {
+    return value ? (this->*put)(*value) : null();
+  }
   // Ends the current row; throws DbError (and aborts the COPY) when its field count is wrong.
-  void end_row();
+  void end_row() { end_row_with({}); }
 
   // Sends the trailer and the end of data; returns the number of rows the server stored.
   std::int64_t finish();
-  // Abandons the COPY; the server stores none of its rows.
-  void abort(const std::string& reason);
-
-  std::int64_t rows_written() const { return rows_; }
 
   // Microseconds between the Unix epoch and PostgreSQL's (2000-01-01 00:00 UTC).
   static constexpr std::int64_t kPgEpochOffsetUs = 946684800LL * 1000000LL;
@@ -61,14 +62,6 @@ class BinaryCopyWriter {
   void put16(std::uint16_t v);
   void put32(std::uint32_t v);
   void put64(std::uint64_t v);
-  void flush();
-
-  Connection& conn_;
-  int columns_;
-  int fields_in_row_ = 0;
-  std::int64_t rows_ = 0;
-  std::string buffer_;
-  bool active_ = true;
 };
 
 }  // namespace relay::db

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "relay/db/connection.hpp"
+#include "relay/db/copy_stream.hpp"
 
 namespace relay::db {
 
@@ -17,14 +18,11 @@ void append_copy_text(std::string& out, std::string_view text);
 // Streams rows into `COPY table (columns) FROM STDIN` in text format. The whole COPY is one
 // statement: when a row is malformed (wrong field count, or the server rejects a value) the
 // COPY is aborted and no row of it is stored.
-class CopyWriter {
+class CopyWriter : public CopyStream {
  public:
   // `copy_sql` is the COPY statement, e.g. "COPY laser_points (robot_id, step) FROM STDIN";
   // `columns` is how many fields every row must have.
   CopyWriter(Connection& conn, const std::string& copy_sql, int columns);
-  CopyWriter(const CopyWriter&) = delete;
-  CopyWriter& operator=(const CopyWriter&) = delete;
-  ~CopyWriter();
 
   CopyWriter& field(std::string_view text);
   CopyWriter& field(std::int64_t value);
@@ -37,25 +35,13 @@ class CopyWriter {
     return value ? field(*value) : null();
   }
   // Ends the current row; throws DbError (and aborts the COPY) when its field count is wrong.
-  void end_row();
+  void end_row() { end_row_with("\n"); }
 
   // Sends the end of data and returns the number of rows the server stored.
   std::int64_t finish();
-  // Abandons the COPY; the server stores none of its rows.
-  void abort(const std::string& reason);
-
-  std::int64_t rows_written() const { return rows_; }
 
  private:
   void separator();
-  void flush(bool force);
-
-  Connection& conn_;
-  int columns_;
-  int fields_in_row_ = 0;
-  std::int64_t rows_ = 0;
-  std::string buffer_;
-  bool active_ = true;
 };
 
 }  // namespace relay::db

@@ -26,7 +26,8 @@ struct RecordedScan {
 
 // PostgreSQL's text form of a one-dimensional integer array, "{1,2,3}" ("{}" is empty), to
 // values. Throws std::invalid_argument quoting the text for anything else: NULL elements,
-// negative or non-numeric values, values above 2^32-1, nested arrays, missing braces.
+// negative or non-numeric values, values above 2^32-1, nested arrays, missing braces
+// (db::parse_array, whose db::ArrayTextError is a std::invalid_argument).
 std::vector<std::uint32_t> parse_int_array(std::string_view text);
 
 struct ReplaySelection {
