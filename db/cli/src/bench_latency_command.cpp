@@ -27,6 +27,7 @@
 
 #include "relay/cli/child_process.hpp"
 #include "relay/cli/cli.hpp"
+#include "relay/cli/strict_json.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/dsn.hpp"
 #include "relay/dbcli/bench_backlog.hpp"
@@ -39,8 +40,8 @@
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
 #include "relay/report/histogram.hpp"
-#include "relay/summary_stats.hpp"
 #include "relay/signing/key_files.hpp"
+#include "relay/summary_stats.hpp"
 
 namespace relay::dbcli {
 
@@ -311,7 +312,10 @@ Lab read_lab(const fs::path& dir, const std::vector<std::int32_t>& robots) {
     return j.at(a).at(b).get<std::string>();
   };
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    std::ostringstream content;
+    content << in.rdbuf();
+    // Strict: a key given twice (which nlohmann would silently resolve) is refused too.
+    const nlohmann::json j = cli::parse_strict_json(content.str(), "--lab: " + file.string());
     key = "dir";
     lab.dir = j.at("dir").get<std::string>();
     key = "name";
@@ -335,8 +339,6 @@ Lab read_lab(const fs::path& dir, const std::vector<std::int32_t>& robots) {
     }
   } catch (const cli::UsageError&) {
     throw;
-  } catch (const nlohmann::json::parse_error& e) {
-    throw cli::UsageError("--lab: " + file.string() + " is not JSON: " + db::one_line(e.what()));
   } catch (const nlohmann::json::exception& e) {
     throw cli::UsageError("--lab: " + file.string() + " has no usable \"" + key +
                           "\": " + db::one_line(e.what()));

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "relay/cli/cli.hpp"
+#include "relay/cli/strict_json.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/dsn.hpp"
 #include "relay/dbcli/commands.hpp"
@@ -40,12 +41,10 @@ std::string read_text(const std::string& file) {
   return text.str();
 }
 
+// A summary another program wrote: refused in one line naming the file when it is not JSON, or
+// holds a key twice (which of the two would count is anyone's guess).
 nlohmann::json read_json(const std::string& file) {
-  try {
-    return nlohmann::json::parse(read_text(file));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw cli::UsageError(file + ": not valid JSON (" + e.what() + ")");
-  }
+  return cli::parse_strict_json(read_text(file), file);
 }
 
 nlohmann::json ms_or_null(const std::optional<std::int64_t>& us) {
