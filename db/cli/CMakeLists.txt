@@ -12,6 +12,7 @@ add_library(relay_dbcli
   src/add_login_command.cpp
   src/command_issue.cpp
   src/operator_command.cpp
+  src/write_bench_report.cpp
   src/bench_writes_command.cpp
   src/can_frame_log.cpp
   src/latency_probe.cpp

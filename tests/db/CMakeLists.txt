@@ -30,9 +30,10 @@ target_link_libraries(db_tests PRIVATE relay_test_database relay::db relay::sign
   GTest::gtest_main)
 target_compile_definitions(db_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay-db>")
 
-# The latency benchmark's frame-log reading and matching, without processes or a database.
+# The latency benchmark's frame-log reading and matching and the write benchmark's claims,
+# without processes or a database.
 add_executable(dbcli_frame_log_test can_frame_log_test.cpp fault_figures_test.cpp
-  terminal_text_test.cpp)
+  terminal_text_test.cpp write_bench_report_test.cpp)
 target_link_libraries(dbcli_frame_log_test PRIVATE relay::dbcli GTest::gtest_main)
 gtest_discover_tests(dbcli_frame_log_test TEST_PREFIX "dbcli." DISCOVERY_TIMEOUT 30)
 add_dependencies(db_tests relay-db)

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -54,6 +55,43 @@ TEST(RelayDbCli, RejectsUnknownFlagsAndBadValuesWithOneLineAndExit2) {
     EXPECT_EQ(line_count(r.output), 1) << args << ": " << r.output;
     EXPECT_EQ(r.output.rfind("relay-db: error: ", 0), 0u) << args << ": " << r.output;
   }
+}
+
+// Summaries other programs wrote are read strictly: not JSON, or a key given twice, is one line
+// naming the file, exit 2, before any database is asked.
+TEST(RelayDbCli, FaultReportAndBenchLatencyRefuseBadJsonNamingTheFile) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("relay_strict_json_" + testing::unique_suffix());
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "frames.log") << "";
+  std::ofstream(dir / "twice.json") << R"({"scans": 5, "scans": 7})";
+  std::ofstream(dir / "broken.json") << R"({"scans_served": )";
+  std::filesystem::create_directories(dir / "lab");
+  std::ofstream(dir / "lab" / "lab.json") << R"({"dir": "x", "dir": "y"})";
+  const std::string fault = "fault-report --since-us 1 --frame-log " +
+                            shell_quoted((dir / "frames.log").string()) +
+                            " --db 'host=127.0.0.1 port=1 connect_timeout=1' ";
+  struct Case {
+    std::string args;
+    std::string file;     // named first in the message
+    std::string problem;  // said after it
+  };
+  const std::string twice = (dir / "twice.json").string();
+  const std::string broken = (dir / "broken.json").string();
+  const std::string lab = (dir / "lab" / "lab.json").string();
+  for (const Case& c : std::vector<Case>{
+           {fault + "--host-summary " + shell_quoted(twice), twice, "duplicate key \"scans\""},
+           {fault + "--sim-summary " + shell_quoted(broken), broken, "not valid JSON"},
+           {"bench latency --modes bare --lab " + shell_quoted((dir / "lab").string()),
+            "--lab: " + lab, "duplicate key \"dir\""}}) {
+    const auto r = relay_db(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.output;
+    EXPECT_EQ(line_count(r.output), 1) << c.args << ": " << r.output;
+    EXPECT_EQ(r.output.rfind("relay-db: error: " + c.file + ": ", 0), 0u)
+        << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << c.args << ": " << r.output;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(RelayDbCli, UnreachableDatabaseFailsWithExit1AndNoPassword) {
@@ -116,6 +154,76 @@ TEST(RelayDbCli, BenchWritesStoresEveryRowAndWritesCsvAndPng) {
   int lines = 0;
   while (std::getline(raw, line)) ++lines;
   EXPECT_EQ(lines, 1 + 1 + 2 * 11);  // header, paper1 once, 2 x (10 other methods + psql)
+
+  // The best method is one that stores the paper's rows; the compact form is reported apart,
+  // saying what it leaves out; the paper's figure is labelled for what it is.
+  const std::string best_prefix =
+      "best method (stores the paper's rows: one per point with its timestamp and time): ";
+  const std::size_t best_at = r.output.find(best_prefix);
+  ASSERT_NE(best_at, std::string::npos) << r.output;
+  const std::string best = r.output.substr(
+      best_at + best_prefix.size(),
+      r.output.find(',', best_at + best_prefix.size()) - best_at - best_prefix.size());
+  const std::vector<std::string> paper_row_methods = {
+      "paper1",        "paper2",   "row-autocommit", "row-transaction", "multi-row-insert",
+      "unnest-insert", "pipeline", "copy",           "copy-binary"};
+  EXPECT_NE(std::find(paper_row_methods.begin(), paper_row_methods.end(), best),
+            paper_row_methods.end())
+      << "best method \"" << best << "\"\n"
+      << r.output;
+  const std::size_t compact_at = r.output.find("the compact form, one laser_scans row per scan");
+  ASSERT_NE(compact_at, std::string::npos) << r.output;
+  const std::string compact =
+      r.output.substr(compact_at, r.output.find('\n', compact_at) - compact_at);
+  EXPECT_NE(compact.find("it leaves out the per-point \"timestamp\" and \"time\" columns"),
+            std::string::npos)
+      << compact;
+  EXPECT_NE(compact.find("array-row median "), std::string::npos) << compact;
+  EXPECT_NE(compact.find("copy-binary-array median "), std::string::npos) << compact;
+  EXPECT_NE(r.output.find("paper_time_over_ours: the paper's method-2 mean (1.160 s, SQL Server "
+                          "across a network, 2018) over our median"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("not a speed-up"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("vs_paper_method2"), std::string::npos) << r.output;
+
+  // summary.csv: the paper's column under its new name, what each method stores.
+  std::ifstream summary(out / "summary.csv");
+  std::string header;
+  std::getline(summary, header);
+  EXPECT_EQ(header,
+            "method,n,mean_s,variance_s2,median_ms,p90_ms,min_ms,rows_per_s,stores,"
+            "median_over_best_paper_rows,paper_time_over_ours");
+  int compact_rows = 0, summary_rows = 0;
+  while (std::getline(summary, line)) {
+    ++summary_rows;
+    const bool is_compact =
+        line.starts_with("array-row,") || line.starts_with("copy-binary-array,");
+    EXPECT_EQ(line.find(is_compact ? ",compact," : ",paper-rows,") != std::string::npos, true)
+        << line;
+    compact_rows += is_compact ? 1 : 0;
+    if (line.starts_with(best + ",")) {
+      EXPECT_NE(line.find(",1.00,"), std::string::npos) << line;
+    }
+  }
+  EXPECT_EQ(summary_rows, 12);
+  EXPECT_EQ(compact_rows, 2);
+
+  // The chart is a PNG of the configured size (its bars and labels are what
+  // WriteBenchReport.ChartMarksTheCompactFormAndThePapersConditions checks).
+  std::ifstream png(out / "bench-writes.png", std::ios::binary);
+  std::string head(24, '\0');
+  png.read(head.data(), 24);
+  ASSERT_EQ(head.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  const auto be32 = [&head](int at) {
+    return (static_cast<unsigned>(static_cast<unsigned char>(head[at])) << 24) |
+           (static_cast<unsigned>(static_cast<unsigned char>(head[at + 1])) << 16) |
+           (static_cast<unsigned>(static_cast<unsigned char>(head[at + 2])) << 8) |
+           static_cast<unsigned>(static_cast<unsigned char>(head[at + 3]));
+  };
+  EXPECT_EQ(head.substr(12, 4), "IHDR");
+  EXPECT_EQ(be32(16), 1000u);  // width
+  EXPECT_EQ(be32(20), 600u);   // height
   EXPECT_GT(std::filesystem::file_size(out / "bench-writes.png"), 1000u);
   // The benchmark works in its own schema and leaves the recorded history alone, apart from the
   // scans it was asked to record.

@@ -9,16 +9,17 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <map>
 #include <regex>
 #include <sstream>
 
 #include "relay/cli/cli.hpp"
+#include "relay/db/array_text.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/copy_writer.hpp"
 #include "relay/db/dsn.hpp"
 #include "relay/dbcli/commands.hpp"
 #include "relay/dbcli/table_printer.hpp"
+#include "relay/dbcli/write_bench_report.hpp"
 #include "relay/dbcli/write_methods.hpp"
 #include "relay/report/bar_chart.hpp"
 #include "relay/summary_stats.hpp"
@@ -32,12 +33,10 @@ using Seconds = std::chrono::duration<double>;
 struct MethodRun {
   std::string name;
   std::string description;
+  bool paper_rows = true;       // one laser_points row per point, as the paper stored them
   std::vector<double> seconds;  // per transmission
   SummaryStats stats;
 };
-
-// The paper's Table 7, for the comparison column.
-constexpr double kPaperMethod2MeanS = 1.160;
 
 // The tables are migration 007's, so that a host login (which may not create anything) can run
 // the benchmark.
@@ -136,13 +135,10 @@ void record_scans(db::Connection& conn, int robot_id, const std::vector<Transmis
                       "start_step, end_step, ranges_mm) FROM STDIN",
                       7);
   for (const Transmission& t : data) {
-    std::string ranges = "{";
-    for (const ScanPoint& p : t.points) {
-      ranges += (ranges.size() > 1 ? "," : "") + std::to_string(p.data_mm);
-    }
-    ranges += "}";
+    db::ArrayText ranges;
+    for (const ScanPoint& p : t.points) ranges.add(p.data_mm);
     copy.field(robot_id).field(last + t.scan_seq).field(t.sensor_time_ms).field(t.host_time);
-    copy.field(t.points.front().step).field(t.points.back().step).field(ranges);
+    copy.field(t.points.front().step).field(t.points.back().step).field(ranges.str());
     copy.end_row();
   }
   copy.finish();
@@ -228,7 +224,7 @@ int bench_writes_command(const std::vector<std::string>& args) {
   std::vector<MethodRun> runs;
   for (auto& method : methods) {
     empty_bench_tables(admin);
-    MethodRun run{method->name(), method->description(), {}, {}};
+    MethodRun run{method->name(), method->description(), !method->stores_array_row(), {}, {}};
     method->open(dsn);
     const int count = run.name == "paper1" ? paper1_transmissions : transmissions;
     for (int i = 0; i < count; ++i) {
@@ -250,7 +246,8 @@ int bench_writes_command(const std::vector<std::string>& args) {
   }
   if (compare_psql) {
     empty_bench_tables(admin);
-    MethodRun run{"psql-copy", "psql's \\copy of the same rows (psql's own \\timing)", {}, {}};
+    MethodRun run{
+        "psql-copy", "psql's \\copy of the same rows (psql's own \\timing)", true, {}, {}};
     run.seconds = run_psql_copy(dsn, data, out_dir / "psql-copy");
     verify_stored(admin, run.name, false, data);
     run.stats = summarize(run.seconds);
@@ -259,68 +256,30 @@ int bench_writes_command(const std::vector<std::string>& args) {
   empty_bench_tables(admin);
   if (vm.count("record-robot")) record_scans(admin, vm["record-robot"].as<int>(), data);
 
-  // Table 7 of the paper, extended: mean and variance in seconds, then robust figures.
-  std::vector<std::string> header = {"method",      "n",          "mean_s",
-                                     "variance_s2", "median_ms",  "p90_ms",
-                                     "min_ms",      "rows_per_s", "vs_paper_method2"};
-  std::vector<std::vector<std::string>> table;
   std::ofstream raw(out_dir / "transmissions.csv");
   raw << "method,transmission,seconds\n";
+  std::vector<MethodFigures> figures;
   for (const MethodRun& r : runs) {
     for (std::size_t i = 0; i < r.seconds.size(); ++i) {
       raw << r.name << "," << i + 1 << "," << fixed(r.seconds[i], 6) << "\n";
     }
-    table.push_back(
-        {r.name, std::to_string(r.stats.count), fixed(r.stats.mean, 6), fixed(r.stats.variance, 9),
-         fixed(r.stats.median * 1e3, 3), fixed(r.stats.p90 * 1e3, 3), fixed(r.stats.min * 1e3, 3),
-         fixed(rows / r.stats.median, 0), fixed(kPaperMethod2MeanS / r.stats.median, 1) + "x"});
+    figures.push_back({r.name, r.paper_rows, r.name == "psql-copy", r.stats});
   }
-  print_rows(std::cout, header, table, OutputFormat::kTable);
+  const std::string server = "PostgreSQL " + std::to_string(admin.server_version() / 10000) + "." +
+                             std::to_string(admin.server_version() % 10000) + " via " + host;
+  const WriteBenchReport claims =
+      write_bench_report(figures, rows, transmissions, sync_commit, server);
+  print_rows(std::cout, claims.header, claims.rows, OutputFormat::kTable);
   {
     std::ofstream summary(out_dir / "summary.csv");
-    print_rows(summary, header, table, OutputFormat::kCsv);
+    print_rows(summary, claims.header, claims.rows, OutputFormat::kCsv);
   }
-
-  const MethodRun* best = nullptr;
-  const MethodRun* copy = nullptr;
-  const MethodRun* copy_binary = nullptr;
-  const MethodRun* psql = nullptr;
-  for (const MethodRun& r : runs) {
-    if (r.name == "psql-copy") {
-      psql = &r;
-      continue;
-    }
-    if (r.name == "copy") copy = &r;
-    if (r.name == "copy-binary") copy_binary = &r;
-    if (best == nullptr || r.stats.median < best->stats.median) best = &r;
-  }
-  if (best != nullptr) {
-    std::cout << "best method: " << best->name << ", median " << fixed(best->stats.median * 1e3, 3)
-              << " ms per " << rows << "-row transmission (" << fixed(rows / best->stats.median, 0)
-              << " rows/s); the paper's method 2 took " << kPaperMethod2MeanS << " s\n";
-  }
-  if (copy != nullptr && psql != nullptr) {
-    std::cout << "copy vs psql \\copy: " << fixed(copy->stats.median / psql->stats.median, 2)
-              << "x psql's median (" << fixed(copy->stats.median * 1e3, 3) << " ms vs "
-              << fixed(psql->stats.median * 1e3, 3) << " ms)\n";
-  }
-  if (copy_binary != nullptr && psql != nullptr) {
-    std::cout << "copy-binary vs psql \\copy: "
-              << fixed(psql->stats.median / copy_binary->stats.median, 2) << "x psql's speed ("
-              << fixed(copy_binary->stats.median * 1e3, 3) << " ms vs "
-              << fixed(psql->stats.median * 1e3, 3) << " ms)\n";
-  }
+  for (const std::string& line : claims.lines) std::cout << line << "\n";
 
   std::vector<report::Bar> bars;
-  for (const MethodRun& r : runs) {
-    bars.push_back({r.name, r.stats.median * 1e3, r.stats.stddev * 1e3});
-  }
-  bars.push_back({"paper method 2 (2018)", kPaperMethod2MeanS * 1e3, 0.0});
-  report::write_bar_chart(
-      out_dir / "bench-writes.png", bars,
-      {"Storing one " + std::to_string(rows) + "-row transmission (median of " +
-           std::to_string(transmissions) + ", synchronous_commit=" + sync_commit + ")",
-       "milliseconds", true});
+  for (const ChartBar& b : claims.bars) bars.push_back({b.label, b.median_ms, b.stddev_ms});
+  report::write_bar_chart(out_dir / "bench-writes.png", bars,
+                          {claims.chart_title, "milliseconds", true});
   std::cout << "wrote " << (out_dir / "summary.csv").string() << ", "
             << (out_dir / "transmissions.csv").string() << ", "
             << (out_dir / "bench-writes.png").string() << "\n";
