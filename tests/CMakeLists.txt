@@ -1,3 +1,8 @@
+# Test code is compiled at -O1 in a Release build: what is under test is the libraries, built as
+# the product ships them (-O3), while the test code's own speed does not matter and -O3 costs a
+# quarter more compile time on its gtest-heavy files.
+add_compile_options($<$<CONFIG:Release>:-O1>)
+
 # Helpers every test folder may use: run_until for io_context loops.
 add_library(relay_test_support INTERFACE)
 target_include_directories(relay_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
