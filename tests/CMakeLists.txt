@@ -3,7 +3,8 @@
 # quarter more compile time on its gtest-heavy files.
 add_compile_options($<$<CONFIG:Release>:-O1>)
 
-# Helpers every test folder may use: run_until for io_context loops.
+# Helpers every test folder may use: run_until for io_context loops, the laser tests' world,
+# CAN and CANopen frame builders (header-only, in support/).
 add_library(relay_test_support INTERFACE)
 target_include_directories(relay_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(relay_test_support INTERFACE Boost::headers)
