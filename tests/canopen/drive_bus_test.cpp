@@ -9,6 +9,8 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "can_frames.hpp"
 #include "loopback_transport.hpp"
@@ -21,7 +23,6 @@ namespace relay::canopen {
 namespace {
 
 using relay::test::data_frame;
-using relay::test::run_for;
 using relay::test::run_until;
 using sim_drive::DriveSimulator;
 using sim_drive::DriveSimulatorConfig;
@@ -113,6 +114,29 @@ class DriveBusTest : public ::testing::Test {
       }
       return true;
     })) << "drives never reached their targets";
+  }
+
+  // Frames on the bus with this COB-ID since the log was last cleared, from the master or not.
+  std::size_t frames_on_bus(std::uint32_t id, bool from_master) const {
+    return static_cast<std::size_t>(
+        std::count_if(loop_.log().begin(), loop_.log().end(), [&](const auto& record) {
+          return record.from_master == from_master && record.frame.id == id;
+        }));
+  }
+
+  // Runs until every drive has sent `beats` more heartbeats of its own: the event that shows the
+  // master had that long to send something (or to stop sending), counted on the bus instead of
+  // slept, so a loaded machine makes the test slower, never wrong.
+  void run_for_drive_heartbeats(std::size_t beats) {
+    std::vector<std::pair<std::uint8_t, std::size_t>> until;
+    for (std::uint8_t node : simulator_->node_ids()) {
+      until.emplace_back(node, frames_on_bus(cob::kHeartbeat + node, false) + beats);
+    }
+    ASSERT_TRUE(run_until(io_, [&] {
+      return std::all_of(until.begin(), until.end(), [&](const auto& node_until) {
+        return frames_on_bus(cob::kHeartbeat + node_until.first, false) >= node_until.second;
+      });
+    })) << "the drives stopped sending heartbeats";
   }
 
   boost::asio::io_context io_;
@@ -400,7 +424,7 @@ TEST_F(DriveBusTest, UnpluggedAdapterStopsAllSendingAndFaultResetReopensIt) {
     }
     return true;
   }));
-  run_for(io_, std::chrono::milliseconds(200));  // more of the drives' own timers
+  run_for_drive_heartbeats(10);  // more of the drives' own timers
   for (const auto& record : loop_.log()) EXPECT_FALSE(record.from_master);
   EXPECT_FALSE(bus_->set_target_rpm(std::array<double, 4>{1.0, 1.0, 1.0, 1.0}));
 
@@ -482,9 +506,15 @@ TEST_F(DriveBusTest, MasterHeartbeatRunsFromOpenAndDrivesConsumeIt) {
     EXPECT_EQ(simulator_->drive(node).heartbeat_events(), 0u);
   }
   EXPECT_TRUE(bus_->heartbeat_running());
-  // Drives keep running while the master's heartbeat keeps coming: longer than their timeout.
+  // Drives keep running while the master's heartbeat keeps coming: for more of its beats than
+  // fit in their consumer timeout (600 ms of 20 ms beats), counted on the bus, not slept.
   drive_at({100.0, 100.0, 100.0, 100.0});
-  run_for(io_, std::chrono::milliseconds(900));
+  const std::size_t beats_per_timeout = 600 / 20;
+  const std::size_t beats_until =
+      frames_on_bus(cob::kHeartbeat + master, true) + beats_per_timeout + beats_per_timeout / 2;
+  ASSERT_TRUE(run_until(io_, [&] {
+    return frames_on_bus(cob::kHeartbeat + master, true) >= beats_until;
+  })) << "the master's heartbeat stopped";
   EXPECT_TRUE(bus_->all_enabled());
   EXPECT_FALSE(bus_->fault_latched());
   for (std::uint8_t node : simulator_->node_ids()) {
@@ -606,7 +636,7 @@ TEST_F(DriveBusTest, NoHeartbeatAfterClose) {
   ASSERT_TRUE(bring_up().empty());
   bus_->close();
   loop_.clear_log();
-  run_for(io_, std::chrono::milliseconds(100));
+  run_for_drive_heartbeats(5);  // five master periods (20 ms each) for a heartbeat to slip out
   EXPECT_TRUE(loop_.sent_by_master(cob::kHeartbeat + 0x7F).empty());
 }
 
