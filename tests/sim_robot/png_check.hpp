@@ -152,4 +152,60 @@ inline int expect_scan_plot_shows(const std::filesystem::path& file,
   return checked;
 }
 
+// True when a pixel within `radius` is `colour` or an anti-aliased blend of it over the
+// background at least `weight` of the way to it (what a one-pixel anti-aliased line leaves).
+inline bool blend_near(const cv::Mat& image, cv::Point px, const cv::Scalar& colour,
+                       double weight = 0.4, int radius = 1) {
+  const cv::Scalar& bg = relay::report::palette::kBackground;
+  const cv::Vec3d towards(colour[0] - bg[0], colour[1] - bg[1], colour[2] - bg[2]);
+  const double length2 = towards.dot(towards);
+  for (int dy = -radius; dy <= radius; ++dy) {
+    for (int dx = -radius; dx <= radius; ++dx) {
+      const cv::Point p = px + cv::Point(dx, dy);
+      if (p.x < 0 || p.y < 0 || p.x >= image.cols || p.y >= image.rows) continue;
+      const cv::Vec3b v = image.at<cv::Vec3b>(p);
+      const cv::Vec3d off(v[0] - bg[0], v[1] - bg[1], v[2] - bg[2]);
+      const double t = off.dot(towards) / length2;
+      if (t >= weight && t <= 1.05 && cv::norm(off - towards * t) < 20.0) return true;
+    }
+  }
+  return false;
+}
+
+// The paper's thresholds where the scan plot must draw them, each in its colour: the d2 back-off
+// and turn lines across the view ahead of the platform's front edge, the d1 lateral lines either
+// side of the centre line. Looks at points along each line inside the image and below the title;
+// returns and labels drawn over a line may hide a few of them, not most.
+inline void expect_scan_thresholds_drawn(const std::filesystem::path& file,
+                                         const relay::sim_world::RobotSpec& robot,
+                                         const ScanPlotOptions& options = {}) {
+  const cv::Mat image = read_png(file);
+  ASSERT_FALSE(image.empty()) << file << " is not a readable PNG";
+  const relay::report::WorldToPixel axes = scan_plot_axes(options);
+  const auto expect_line = [&](cv::Point2d from_m, cv::Point2d to_m, const cv::Scalar& colour,
+                               const std::string& what) {
+    int looked = 0;
+    int drawn = 0;
+    for (int k = 1; k < 40; ++k) {
+      const cv::Point2d m = from_m + (to_m - from_m) * (k / 40.0);
+      const cv::Point p = axes(m.x, m.y);
+      if (p.x < 2 || p.y < 30 || p.x >= image.cols - 2 || p.y >= image.rows - 2) continue;
+      ++looked;
+      if (blend_near(image, p, colour)) ++drawn;
+    }
+    EXPECT_GE(looked, 10) << what << " is out of view";
+    EXPECT_GE(drawn * 10, looked * 8) << what << ": " << drawn << " of " << looked << " points";
+  };
+  const double front_m = robot.length_m / 2.0;
+  const double view_m = options.view_range_m;
+  const double back_m = front_m + options.back_mm / 1000.0;
+  const double turn_m = front_m + options.turn_mm / 1000.0;
+  expect_line({back_m, view_m}, {back_m, -view_m}, kBackOffColour, "the d2 back-off line");
+  expect_line({turn_m, view_m}, {turn_m, -view_m}, kTurnColour, "the d2 turn line");
+  for (const double side : {1.0, -1.0}) {
+    const double y_m = side * options.lateral_mm / 1000.0;
+    expect_line({front_m, y_m}, {view_m, y_m}, kLateralColour, "a d1 lateral line");
+  }
+}
+
 }  // namespace relay::sim_robot::testing

@@ -190,6 +190,7 @@ TEST_F(ClosedLoopTest, DrivesThroughTheCorridorWithoutComingCloserThanTheSafetyD
       << "too few path positions clear of the markers to look at";
   EXPECT_GT(testing::expect_scan_plot_shows(scan_png, run.last_scan, scenario.laser), 100)
       << "too few returns in view to look at";
+  testing::expect_scan_thresholds_drawn(scan_png, scenario.robot);
 }
 
 }  // namespace

@@ -210,6 +210,7 @@ TEST_F(PlotPixels, ScanPointsFallWhereTheRangesSayAndErrorCodesAreNotDrawn) {
   const auto png = dir_ / "scan.png";
   write_scan_png(ranges, scenario.robot, scenario.laser, png);
   EXPECT_GT(testing::expect_scan_plot_shows(png, ranges, scenario.laser), 800);
+  testing::expect_scan_thresholds_drawn(png, scenario.robot);
   // Where step 500 would have put a return at 1500 mm, there is none.
   const double a = relay::sim_world::LaserGeometry::angle_rad(500) + scenario.laser.mount.yaw_rad;
   const auto sensor = scenario.laser.mount.position();
