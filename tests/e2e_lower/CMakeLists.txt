@@ -22,5 +22,9 @@ target_link_libraries(e2e_lower_tests PRIVATE relay_e2e_lower_support relay_test
   relay::mecanum relay::shared GTest::gtest_main)
 add_dependencies(e2e_lower_tests relay-lower relay-sim-drive relay-db)
 target_compile_definitions(e2e_lower_tests PRIVATE RELAY_DB_BINARY="$<TARGET_FILE:relay-db>")
+# One at a time: each runs relay-lower and the drive simulator as processes, and some load the
+# server on purpose (200 connection attempts, 10,000 pending rows, the hostile campaign); two of
+# those side by side once held a stop behind the other's load for 5 s, which is the load, not the
+# relay. The rest of the suite still runs beside them.
 gtest_discover_tests(e2e_lower_tests TEST_PREFIX "e2e_lower_" DISCOVERY_TIMEOUT 30
-  PROPERTIES TIMEOUT 120 LABELS e2e)
+  PROPERTIES TIMEOUT 120 LABELS e2e RESOURCE_LOCK e2e_relay)
