@@ -271,7 +271,10 @@ std::string apply_malloc_mode(const std::string& mode) {
   constexpr int kTrimThreshold = 1024 * 1024 * 1024;
   if (mallopt(M_MMAP_THRESHOLD, kMmapThreshold) != 1 ||
       mallopt(M_TRIM_THRESHOLD, kTrimThreshold) != 1) {
-    throw std::runtime_error("mallopt refused the thresholds");
+    // An allocator other than glibc's (a sanitizer's, or one preloaded) takes no mallopt: the
+    // run still measures, under that allocator's own behaviour, and says so in every CSV.
+    spdlog::warn("bench perception: the allocator refused mallopt; running with its defaults");
+    return "refused: the allocator takes no mallopt (its own defaults)";
   }
   return "keep: mallopt M_MMAP_THRESHOLD=32MiB M_TRIM_THRESHOLD=1GiB";
 }
