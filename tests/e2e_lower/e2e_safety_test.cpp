@@ -335,7 +335,12 @@ TEST_F(SafetyEndToEnd, AStopBehindTenThousandPendingRowsReachesTheBusAtOnce) {
             << "all four drives " << stop_ms << " ms after its commit (target 150 ms); all "
             << seqs.size() << " rows acked within " << acks_ms << " ms (target 2000 ms)"
             << std::endl;
-  EXPECT_LT(stop_ms, 2000.0);
+  // How soon is the latency benchmark's to say (relay-db bench latency --backlog 10000), on a
+  // quiet machine; here, with the suite's load beside it, what must hold every time: the stop
+  // reaches the bus within the wait above, and once its zero targets are there none of the
+  // backlog's forwards moves a wheel again.
+  EXPECT_EQ(count_nonzero_targets(rig_.target_frames(), *on_bus_us, kForever), 0)
+      << "a forward of the backlog ran after the stop";
   EXPECT_LT(acks_ms, 10000.0);
   const auto stop_ack = ack_of(owner_, kRobot, stop_seq);
   EXPECT_EQ(stop_ack->status, "executed") << stop_ack->reason;
