@@ -135,6 +135,17 @@ TEST(ScenarioParsing, DuplicateKeysAndOverflowingNumbersNameTheirKey) {
   EXPECT_EQ(key_of(R"({"laser": {"seed": 2.5}})"), "laser.seed");
   EXPECT_EQ(key_of(R"({"walls": [)"), "");
   EXPECT_EQ(key_of(R"({"laser": {"seed": 4294967295}})"), "<no error>");
+  // A string value quoted in the message is escaped: a newline in it must not start a second
+  // line of the one-line error (found by the sim_scenario fuzz target).
+  const std::string bad_motion =
+      R"({"boxes": [{"center_m": [1, 0], "length_m": 0.4, "width_m": 0.3, "yaw_rad": 0,)"
+      R"( "motion": {"type": "back_\nd_forth", "to_m": [1, 1], "speed_mps": 0.2}}]})";
+  EXPECT_EQ(key_of(bad_motion), "boxes[0].motion.type");
+  try {
+    parse_scenario_text(bad_motion, "scenario file 'x.json'");
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find(R"('back_\nd_forth')"), std::string::npos) << e.what();
+  }
   const cli::UsageError& as_usage = ScenarioError("k", "bad");
   EXPECT_STREQ(as_usage.what(), "k: bad");
 }

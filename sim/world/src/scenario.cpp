@@ -122,8 +122,8 @@ Motion motion(const json& value, const std::string& path) {
       m.loop = loop->get<bool>();
     }
   } else {
-    throw ScenarioError(join(path, "type"),
-                        "unknown motion '" + kind + "' (static, back_and_forth, waypoints)");
+    throw ScenarioError(join(path, "type"), "unknown motion '" + cli::escape_for_terminal(kind) +
+                                                "' (static, back_and_forth, waypoints)");
   }
   m.speed_mps = positive(require(value, path, "speed_mps"), join(path, "speed_mps"));
   return m;
