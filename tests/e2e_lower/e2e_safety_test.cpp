@@ -316,8 +316,12 @@ TEST_F(SafetyEndToEnd, AStopBehindTenThousandPendingRowsReachesTheBusAtOnce) {
             << std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - issuing)
                    .count()
             << " ms" << std::endl;
+  // Read before the stop is issued, not after: the robot may act on the stop's NOTIFY before
+  // this thread runs again, and a clock read after the commit then misses the stop's own zero
+  // targets and finds the next ones, those of its lease ending 5 s later. The figure is so an
+  // upper bound on commit-to-bus, by the commit's round trip.
+  const std::int64_t committed_us = wall_us();
   const std::int64_t stop_seq = rig_.issue_mode(owner_, "stop", 0.0, milliseconds(5000));
-  const std::int64_t committed_us = wall_us();  // issue() returns once COMMIT has
   ASSERT_EQ(stop_seq, first + kBacklog);
 
   const std::optional<std::int64_t> on_bus_us =
@@ -335,10 +339,8 @@ TEST_F(SafetyEndToEnd, AStopBehindTenThousandPendingRowsReachesTheBusAtOnce) {
             << "all four drives " << stop_ms << " ms after its commit (target 150 ms); all "
             << seqs.size() << " rows acked within " << acks_ms << " ms (target 2000 ms)"
             << std::endl;
-  // How soon is the latency benchmark's to say (relay-db bench latency --backlog 10000), on a
-  // quiet machine; here, with the suite's load beside it, what must hold every time: the stop
-  // reaches the bus within the wait above, and once its zero targets are there none of the
-  // backlog's forwards moves a wheel again.
+  EXPECT_LT(stop_ms, 2000.0);
+  // And once the stop's zero targets are there, none of the backlog's forwards moves a wheel.
   EXPECT_EQ(count_nonzero_targets(rig_.target_frames(), *on_bus_us, kForever), 0)
       << "a forward of the backlog ran after the stop";
   EXPECT_LT(acks_ms, 10000.0);
