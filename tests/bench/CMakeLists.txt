@@ -3,7 +3,7 @@
 add_executable(bench_perception_cli_test perception_bench_cli_test.cpp)
 target_include_directories(bench_perception_cli_test PRIVATE
   ${PROJECT_SOURCE_DIR}/tests/perception ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(bench_perception_cli_test PRIVATE opencv_core opencv_imgcodecs
+target_link_libraries(bench_perception_cli_test PRIVATE relay_test_support opencv_core opencv_imgcodecs
   GTest::gtest_main)
 target_compile_definitions(bench_perception_cli_test PRIVATE
   RELAY_HOST_EXE="$<TARGET_FILE:relay-host>"

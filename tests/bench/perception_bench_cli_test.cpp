@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "command_outcome.hpp"
 #include "sample_data.hpp"
 
 namespace {
@@ -25,18 +26,8 @@ namespace fs = std::filesystem;
 // The window case as the bench names it: the tracker's budget, RecognizerConfig's 150.
 const std::string kWindowCase = "window (150 kp each)";
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using relay::test::Outcome;
+using relay::test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
@@ -89,17 +80,9 @@ class PerceptionBenchCli : public ::testing::Test {
 
   // Runs relay-host in dir_/cwd.
   Outcome run(const std::string& args) const {
-    const auto out = dir_ / "stdout";
-    const auto err = dir_ / "stderr";
-    const std::string command = "cd '" + (dir_ / "cwd").string() + "' && " +
-                                std::string(RELAY_HOST_EXE) + " bench perception " + args + " >" +
-                                out.string() + " 2>" + err.string();
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = slurp(out);
-    o.err = slurp(err);
-    return o;
+    return relay::test::run_shell("cd '" + (dir_ / "cwd").string() + "' && " +
+                                      std::string(RELAY_HOST_EXE) + " bench perception " + args,
+                                  dir_);
   }
   fs::path dir_;
 };

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <string>
 
+#include "command_outcome.hpp"
 #include "loopback_transport.hpp"
 #include "png_check.hpp"
 #include "relay/canopen/drive_bus.hpp"
@@ -221,18 +222,8 @@ TEST_F(PlotPixels, ScanPointsFallWhereTheRangesSayAndErrorCodesAreNotDrawn) {
 
 // ---- The executable ----
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using relay::test::Outcome;
+using relay::test::slurp;
 
 class RelaySimRobotCli : public ::testing::Test {
  protected:
@@ -245,16 +236,7 @@ class RelaySimRobotCli : public ::testing::Test {
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
   Outcome run(const std::string& args) const {
-    const auto out = dir_ / "stdout";
-    const auto err = dir_ / "stderr";
-    const std::string command =
-        std::string(RELAY_SIM_ROBOT_EXE) + " " + args + " >" + out.string() + " 2>" + err.string();
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = slurp(out);
-    o.err = slurp(err);
-    return o;
+    return relay::test::run_shell(std::string(RELAY_SIM_ROBOT_EXE) + " " + args, dir_);
   }
   std::string corridor() const {
     return (std::filesystem::path(RELAY_SIM_WORLD_SCENARIO_DIR) / "corridor.json").string();
