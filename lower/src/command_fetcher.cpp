@@ -112,6 +112,19 @@ void CommandFetcher::post(F&& f) {
   });
 }
 
+void CommandFetcher::post_fatal(FatalKind kind, std::string message) {
+  // Only the text crosses threads; the exception is made on the loop's thread. An exception
+  // object made here would be shared through libstdc++'s reference counts, which the thread
+  // sanitizer cannot see, and whichever thread dropped the last reference would free it.
+  post([h = handlers_.fatal, kind, message = std::move(message)] {
+    if (kind == FatalKind::kUsage) {
+      h(std::make_exception_ptr(cli::UsageError(message)));
+    } else {
+      h(std::make_exception_ptr(std::runtime_error(message)));
+    }
+  });
+}
+
 void CommandFetcher::run() {
   auto backoff = options_.retry_initial;
   while (!stopping_) {
@@ -123,13 +136,7 @@ void CommandFetcher::run() {
       } catch (const db::Interrupted&) {
         break;
       } catch (const cli::UsageError& e) {
-        // A copy of its own, not std::current_exception(): the exception in flight here is
-        // released by this thread when the catch ends, possibly after the daemon's thread has
-        // read it and dropped its reference, so the two threads would share one object with
-        // nothing between them but libstdc++'s uninstrumented reference count.
-        post([h = handlers_.fatal, error = std::make_exception_ptr(cli::UsageError(e.what()))] {
-          h(error);
-        });
+        post_fatal(FatalKind::kUsage, e.what());
         break;
       } catch (const db::DbError& e) {
         const bool schema = e.sqlstate() == kUndefinedTable || e.sqlstate() == kUndefinedColumn;
@@ -139,21 +146,16 @@ void CommandFetcher::run() {
         if (schema) {
           // Reachable, but older than this relay-lower: retrying cannot help, and moving
           // without acks or history is not an option.
-          post([h = handlers_.fatal, e = std::make_exception_ptr(std::runtime_error(
-                                         "the database's schema is older than relay-lower (" +
-                                         db::one_line(e.what()) + "): run relay-db migrate"))] {
-            h(e);
-          });
+          post_fatal(FatalKind::kRuntime, "the database's schema is older than relay-lower (" +
+                                              db::one_line(e.what()) + "): run relay-db migrate");
           break;
         }
         if (!ever_connected_ && kind == db::ConnectFailure::kConfiguration) {
-          post([h = handlers_.fatal,
-                e = std::make_exception_ptr(cli::UsageError(db::one_line(e.what())))] { h(e); });
+          post_fatal(FatalKind::kUsage, db::one_line(e.what()));
           break;
         }
         if (!ever_connected_ && kind == db::ConnectFailure::kRefused) {
-          post([h = handlers_.fatal,
-                e = std::make_exception_ptr(std::runtime_error(db::one_line(e.what())))] { h(e); });
+          post_fatal(FatalKind::kRuntime, db::one_line(e.what()));
           break;
         }
         {

@@ -118,6 +118,9 @@ class CommandFetcher {
   void drop(const std::string& why);
   template <class F>
   void post(F&& f);
+  // A usage error exits 2 with the fix to make; a runtime error exits 1.
+  enum class FatalKind { kUsage, kRuntime };
+  void post_fatal(FatalKind kind, std::string message);
 
   boost::asio::io_context& io_;
   CommandFetcherOptions options_;
