@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "fixed_text.hpp"
 #include "relay/db/connection.hpp"
 #include "relay/db/transaction.hpp"
 #include "relay/dbcli/can_frame_log.hpp"
@@ -36,10 +37,10 @@ constexpr milliseconds kStopLease{1000};
 // After the stop's lease has run out (relay-lower stops the wheels again then, zero targets that
 // must not be taken for the next round's stop).
 constexpr milliseconds kRoundGap{300};
-constexpr milliseconds kAckLimit{30000};
+constexpr milliseconds kBacklogAckLimit{30000};
 // The acks are counted gently: a count every few milliseconds over 10,000 rows would compete
 // with relay-lower for the server and these cores.
-constexpr milliseconds kAckLookPeriod{25};
+constexpr milliseconds kBacklogAckLookPeriod{25};
 constexpr double kForwardSpeedMps = 0.1;
 
 struct Round {
@@ -55,12 +56,6 @@ struct Round {
   double last_ack_stored_ms = 0;  // to the last ack's stored_at (the database's clock)
   std::map<std::string, std::int64_t> statuses;
 };
-
-std::string fixed(double v, int digits) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(digits) << v;
-  return o.str();
-}
 
 double ms_between(std::int64_t from_us, std::int64_t to_us) {
   return static_cast<double>(to_us - from_us) / 1000.0;
@@ -101,10 +96,10 @@ Round run_round(db::Connection& writer, const BacklogOptions& o, int index) {
   r.stop_seq = commit_rows(writer, *o.signer, robot, 1, kStopLease, true);
   r.stop_commit_us = wall_clock_us();
 
-  const auto deadline = std::chrono::steady_clock::now() + kAckLimit;
+  const auto deadline = std::chrono::steady_clock::now() + kBacklogAckLimit;
   const std::int64_t expected = static_cast<std::int64_t>(o.backlog) + 1;
   for (;;) {
-    std::this_thread::sleep_for(kAckLookPeriod);
+    std::this_thread::sleep_for(kBacklogAckLookPeriod);
     db::Result acks = writer.exec(
         "SELECT count(*), trunc(extract(epoch FROM max(stored_at)) * 1000000)::bigint "
         "FROM command_acks WHERE robot_id = $1 AND seq BETWEEN $2 AND $3",
@@ -117,7 +112,7 @@ Round run_round(db::Connection& writer, const BacklogOptions& o, int index) {
     if (std::chrono::steady_clock::now() >= deadline) {
       throw std::runtime_error("backlog round " + std::to_string(index + 1) + ": " +
                                std::string(acks.text(0, 0)) + " of " + std::to_string(expected) +
-                               " rows acked after " + std::to_string(kAckLimit.count()) +
+                               " rows acked after " + std::to_string(kBacklogAckLimit.count()) +
                                " ms (see " + o.rig.work.string() + ")");
     }
   }

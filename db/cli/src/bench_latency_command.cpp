@@ -25,6 +25,7 @@
 #include <sstream>
 #include <thread>
 
+#include "fixed_text.hpp"
 #include "relay/cli/child_process.hpp"
 #include "relay/cli/cli.hpp"
 #include "relay/cli/strict_json.hpp"
@@ -73,12 +74,6 @@ struct ProbeRecord {
   std::int64_t commit_us = 0;
   std::string status;
 };
-
-std::string fixed(double v, int digits) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(digits) << v;
-  return o.str();
-}
 
 bool is_executable(const fs::path& p) {
   return !p.empty() && fs::is_regular_file(p) && ::access(p.c_str(), X_OK) == 0;

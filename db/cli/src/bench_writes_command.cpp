@@ -12,6 +12,7 @@
 #include <regex>
 #include <sstream>
 
+#include "fixed_text.hpp"
 #include "relay/cli/cli.hpp"
 #include "relay/db/array_text.hpp"
 #include "relay/db/connection.hpp"
@@ -143,12 +144,6 @@ void record_scans(db::Connection& conn, int robot_id, const std::vector<Transmis
   }
   copy.finish();
   std::cout << "recorded " << data.size() << " scans as robot " << robot_id << "\n";
-}
-
-std::string fixed(double v, int digits) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(digits) << v;
-  return o.str();
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "fixed_text.hpp"
 #include "relay/dbcli/table_printer.hpp"
 #include "relay/report/bar_chart.hpp"
 #include "relay/time_text.hpp"
@@ -14,12 +15,6 @@
 namespace relay::dbcli::history {
 
 namespace {
-
-std::string fixed(double v, int digits) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(digits) << v;
-  return o.str();
-}
 
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;

@@ -3,15 +3,11 @@
 #include <iomanip>
 #include <sstream>
 
+#include "fixed_text.hpp"
+
 namespace relay::dbcli {
 
 namespace {
-
-std::string fixed(double v, int digits) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(digits) << v;
-  return o.str();
-}
 
 const MethodFigures* find(const std::vector<MethodFigures>& runs, const std::string& name) {
   for (const MethodFigures& r : runs) {

@@ -10,6 +10,8 @@
 #include <cerrno>
 #include <stdexcept>
 
+#include "errno_text.hpp"
+
 namespace relay::can {
 namespace {
 
@@ -19,10 +21,6 @@ using Clock = std::chrono::steady_clock;
 std::string printable(std::string_view line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   return std::string(line);
-}
-
-std::string errno_text(int error) {
-  return std::error_code(error, std::system_category()).message();
 }
 
 std::error_code to_std(const boost::system::error_code& ec) {

@@ -17,14 +17,11 @@
 #include <thread>
 #include <utility>
 
+#include "errno_text.hpp"
 #include "relay/can/socketcan_frame.hpp"
 
 namespace relay::can {
 namespace {
-
-std::string errno_text(int error) {
-  return std::error_code(error, std::system_category()).message();
-}
 
 // Owns the socket until it is handed to asio, so every early throw closes it.
 class FdGuard {

@@ -7,18 +7,6 @@
 #include "relay/canopen/cob_id.hpp"
 
 namespace relay::canopen {
-namespace {
-
-void require_node(std::uint8_t node_id, bool allow_broadcast, const char* what) {
-  if (node_id == 0 && allow_broadcast) return;
-  if (!is_valid_node_id(node_id)) {
-    throw std::invalid_argument(std::string(what) + ": node id " + std::to_string(node_id) +
-                                " is outside 1..127");
-  }
-}
-
-}  // namespace
-
 std::string_view to_string(NmtCommand command) {
   switch (command) {
     case NmtCommand::kStart:
@@ -50,7 +38,7 @@ std::string_view to_string(NmtState state) {
 }
 
 can::CanFrame make_nmt(NmtCommand command, std::uint8_t node_id) {
-  require_node(node_id, /*allow_broadcast=*/true, "make_nmt");
+  detail::require_node(node_id, "make_nmt", /*allow_broadcast=*/true);
   can::CanFrame frame;
   frame.id = cob::kNmt;
   frame.dlc = 2;
@@ -85,7 +73,7 @@ can::CanFrame make_sync() {
 }
 
 can::CanFrame make_heartbeat(std::uint8_t node_id, NmtState state) {
-  require_node(node_id, /*allow_broadcast=*/false, "make_heartbeat");
+  detail::require_node(node_id, "make_heartbeat");
   can::CanFrame frame;
   frame.id = cob::kHeartbeat + node_id;
   frame.dlc = 1;

@@ -11,13 +11,6 @@
 namespace relay::canopen {
 namespace {
 
-void require_node(std::uint8_t node_id, const char* what) {
-  if (!is_valid_node_id(node_id)) {
-    throw std::invalid_argument(std::string(what) + ": node id " + std::to_string(node_id) +
-                                " is outside 1..127");
-  }
-}
-
 can::CanFrame make_word_plus_velocity(std::uint32_t cob_id, std::uint16_t word,
                                       std::int32_t velocity) {
   can::CanFrame frame;
@@ -63,12 +56,12 @@ const std::vector<PdoMappingEntry>& tpdo1_mapping() {
 }
 
 can::CanFrame make_rpdo1(std::uint8_t node_id, const Rpdo1& pdo) {
-  require_node(node_id, "make_rpdo1");
+  detail::require_node(node_id, "make_rpdo1");
   return make_word_plus_velocity(cob::kRpdo1 + node_id, pdo.controlword, pdo.target_velocity);
 }
 
 can::CanFrame make_tpdo1(std::uint8_t node_id, const Tpdo1& pdo) {
-  require_node(node_id, "make_tpdo1");
+  detail::require_node(node_id, "make_tpdo1");
   return make_word_plus_velocity(cob::kTpdo1 + node_id, pdo.statusword, pdo.velocity_actual);
 }
 

@@ -20,13 +20,6 @@ constexpr std::uint8_t kCsAbort = 4;  // 0x80 >> 5
 constexpr std::uint8_t kExpeditedBit = 0x02;
 constexpr std::uint8_t kSizeBit = 0x01;
 
-void require_node(std::uint8_t node_id, const char* what) {
-  if (!is_valid_node_id(node_id)) {
-    throw std::invalid_argument(std::string(what) + ": node id " + std::to_string(node_id) +
-                                " is outside 1..127");
-  }
-}
-
 void require_size(std::uint8_t size_bytes, const char* what) {
   if (size_bytes < 1 || size_bytes > 4) {
     throw std::invalid_argument(std::string(what) + ": expedited size " +
@@ -119,7 +112,7 @@ std::string_view sdo_abort_description(std::uint32_t abort_code) {
 
 can::CanFrame make_sdo_download(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex,
                                 std::uint32_t value, std::uint8_t size_bytes) {
-  require_node(node_id, "make_sdo_download");
+  detail::require_node(node_id, "make_sdo_download");
   require_size(size_bytes, "make_sdo_download");
   const auto command = static_cast<std::uint8_t>(
       (kCcsDownloadInitiate << 5) | ((4 - size_bytes) << 2) | kExpeditedBit | kSizeBit);
@@ -129,13 +122,13 @@ can::CanFrame make_sdo_download(std::uint8_t node_id, std::uint16_t index, std::
 
 can::CanFrame make_sdo_upload_request(std::uint8_t node_id, std::uint16_t index,
                                       std::uint8_t subindex) {
-  require_node(node_id, "make_sdo_upload_request");
+  detail::require_node(node_id, "make_sdo_upload_request");
   return make_sdo_frame(cob::kSdoRx + node_id, kCcsUploadInitiate << 5, index, subindex, 0);
 }
 
 can::CanFrame make_sdo_client_abort(std::uint8_t node_id, std::uint16_t index,
                                     std::uint8_t subindex, std::uint32_t abort_code) {
-  require_node(node_id, "make_sdo_client_abort");
+  detail::require_node(node_id, "make_sdo_client_abort");
   return make_sdo_frame(cob::kSdoRx + node_id, kCsAbort << 5, index, subindex, abort_code);
 }
 
@@ -216,14 +209,14 @@ FrameResult<SdoRequest> parse_sdo_request(const can::CanFrame& frame) {
 
 can::CanFrame make_sdo_download_ack(std::uint8_t node_id, std::uint16_t index,
                                     std::uint8_t subindex) {
-  require_node(node_id, "make_sdo_download_ack");
+  detail::require_node(node_id, "make_sdo_download_ack");
   return make_sdo_frame(cob::kSdoTx + node_id, kScsDownloadInitiate << 5, index, subindex, 0);
 }
 
 can::CanFrame make_sdo_upload_response(std::uint8_t node_id, std::uint16_t index,
                                        std::uint8_t subindex, std::uint32_t value,
                                        std::uint8_t size_bytes) {
-  require_node(node_id, "make_sdo_upload_response");
+  detail::require_node(node_id, "make_sdo_upload_response");
   require_size(size_bytes, "make_sdo_upload_response");
   const auto command = static_cast<std::uint8_t>(
       (kScsUploadInitiate << 5) | ((4 - size_bytes) << 2) | kExpeditedBit | kSizeBit);
@@ -233,7 +226,7 @@ can::CanFrame make_sdo_upload_response(std::uint8_t node_id, std::uint16_t index
 
 can::CanFrame make_sdo_server_abort(std::uint8_t node_id, std::uint16_t index,
                                     std::uint8_t subindex, std::uint32_t abort_code) {
-  require_node(node_id, "make_sdo_server_abort");
+  detail::require_node(node_id, "make_sdo_server_abort");
   return make_sdo_frame(cob::kSdoTx + node_id, kCsAbort << 5, index, subindex, abort_code);
 }
 
