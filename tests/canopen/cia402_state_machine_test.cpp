@@ -22,7 +22,7 @@ namespace {
 namespace frames = relay::test::frames;
 using std::chrono::milliseconds;
 
-constexpr std::uint8_t kNode = 2;
+constexpr std::uint8_t kDriveNode = 2;
 
 DriveConfig test_config() {
   DriveConfig config;
@@ -40,8 +40,8 @@ class Bench {
  public:
   explicit Bench(DriveConfig config = test_config())
       : drive_(
-            kNode, [this](const can::CanFrame& f) { to_master_.push_back(f); }, sim_config()),
-        machine_(kNode, config, [this](const can::CanFrame& f) {
+            kDriveNode, [this](const can::CanFrame& f) { to_master_.push_back(f); }, sim_config()),
+        machine_(kDriveNode, config, [this](const can::CanFrame& f) {
           sent_.push_back(f);
           to_drive_.push_back(f);
         }) {
@@ -116,7 +116,7 @@ class Bench {
   std::vector<std::uint16_t> controlwords_sent() const {
     std::vector<std::uint16_t> words;
     for (const auto& frame : sent_) {
-      if (frame.id != cob::kRpdo1 + kNode) continue;
+      if (frame.id != cob::kRpdo1 + kDriveNode) continue;
       const auto pdo = parse_rpdo1(frame);
       EXPECT_TRUE(pdo.has_value());
       if (pdo && (words.empty() || words.back() != pdo->controlword)) {
@@ -153,7 +153,7 @@ TEST_F(Cia402StateMachineTest, BringUpConfiguresAndEnables) {
   EXPECT_EQ(bench.drive_.mode_of_operation(), kModeProfileVelocity);
   EXPECT_EQ(bench.drive_.rpdo1_mapping(), rpdo1_mapping());
   EXPECT_EQ(bench.drive_.tpdo1_mapping(), tpdo1_mapping());
-  EXPECT_EQ(bench.sent_.front(), frames::nmt(NmtCommand::kResetCommunication, kNode));
+  EXPECT_EQ(bench.sent_.front(), frames::nmt(NmtCommand::kResetCommunication, kDriveNode));
   EXPECT_EQ(bench.controlwords_sent(),
             (std::vector<std::uint16_t>{0x0000, controlword::kFaultReset, controlword::kShutdown,
                                         controlword::kSwitchOn, controlword::kEnableOperation}));
@@ -168,7 +168,7 @@ TEST_F(Cia402StateMachineTest, TargetsAreSentOnlyWhenEnabled) {
   EXPECT_FALSE(bench.machine_.set_target_rpm(100.0));
   ASSERT_FALSE(bench.bring_up().has_value());
   EXPECT_TRUE(bench.machine_.set_target_rpm(100.0));
-  EXPECT_EQ(bench.sent_.back(), frames::rpdo1(kNode, controlword::kEnableOperation, 100));
+  EXPECT_EQ(bench.sent_.back(), frames::rpdo1(kDriveNode, controlword::kEnableOperation, 100));
   bench.pump();
   ASSERT_TRUE(bench.advance_until([&] {
     return bench.machine_.feedback() && std::abs(bench.machine_.feedback()->actual_rpm - 100) < 1;
@@ -184,7 +184,7 @@ TEST_F(Cia402StateMachineTest, SdoTimeoutRetriesThenFailsAtTheExactTime) {
   // The drive boots but never answers SDO.
   bench.drive_connected_ = false;
   bench.start_bring_up();
-  bench.machine_.handle_frame(frames::boot_up(kNode), bench.now_);
+  bench.machine_.handle_frame(frames::boot_up(kDriveNode), bench.now_);
   const auto& result = bench.result_;
   const SteadyTime first_request = bench.now_;
   bench.advance(milliseconds(299));
@@ -196,7 +196,7 @@ TEST_F(Cia402StateMachineTest, SdoTimeoutRetriesThenFailsAtTheExactTime) {
   EXPECT_EQ((*result)->at, first_request + milliseconds(300));
   EXPECT_NE((*result)->description.find("3 attempt(s)"), std::string::npos)
       << (*result)->description;
-  const auto traffic = relay::test::sdo_client_traffic(bench.sent_, kNode);
+  const auto traffic = relay::test::sdo_client_traffic(bench.sent_, kDriveNode);
   EXPECT_EQ(traffic.malformed, 0u);
   ASSERT_EQ(traffic.requests.size(), 3u);
   ASSERT_EQ(traffic.aborts.size(), 3u);
@@ -220,8 +220,8 @@ TEST_F(Cia402StateMachineTest, MissingBootUpFailsAfterTheStateRetries) {
   EXPECT_NE((*result)->description.find("boot-up"), std::string::npos);
   EXPECT_NE((*result)->description.find("2 attempt(s)"), std::string::npos);
   EXPECT_EQ(bench.sent_,
-            (std::vector<can::CanFrame>{frames::nmt(NmtCommand::kResetCommunication, kNode),
-                                        frames::nmt(NmtCommand::kResetCommunication, kNode)}));
+            (std::vector<can::CanFrame>{frames::nmt(NmtCommand::kResetCommunication, kDriveNode),
+                                        frames::nmt(NmtCommand::kResetCommunication, kDriveNode)}));
 }
 
 TEST_F(Cia402StateMachineTest, SilentDriveIsLostAfterTheHeartbeatTimeout) {
@@ -238,7 +238,7 @@ TEST_F(Cia402StateMachineTest, SilentDriveIsLostAfterTheHeartbeatTimeout) {
   bench.drive_.set_silent(false);
   bench.sent_.clear();
   bench.start_fault_reset();
-  EXPECT_EQ(bench.sent_.front(), frames::nmt(NmtCommand::kResetCommunication, kNode));
+  EXPECT_EQ(bench.sent_.front(), frames::nmt(NmtCommand::kResetCommunication, kDriveNode));
   EXPECT_FALSE(bench.finish().has_value());
   EXPECT_EQ(bench.machine_.phase(), DrivePhase::kEnabled);
 }
@@ -281,7 +281,7 @@ TEST_F(Cia402StateMachineTest, FaultStateIsReportedThenCompletedWithTheErrorCode
     bench.machine_.stop();  // what DriveBus does on every fault
     sent_at_report = bench.sent_.size();
   });
-  bench.drop_ = [](const can::CanFrame& f) { return f.id == cob::kEmcy + kNode; };
+  bench.drop_ = [](const can::CanFrame& f) { return f.id == cob::kEmcy + kDriveNode; };
   bench.drive_.inject_emcy(0x4310, bench.now_);
   bench.pump();
   ASSERT_TRUE(bench.advance_until([&] { return !updates.empty(); }, milliseconds(500)));
@@ -290,8 +290,8 @@ TEST_F(Cia402StateMachineTest, FaultStateIsReportedThenCompletedWithTheErrorCode
   EXPECT_EQ(bench.faults_[0].error_code, 0);  // not known yet when reported
   // The stop went out before the read of 0x603F.
   ASSERT_GT(bench.sent_.size(), sent_at_report);
-  EXPECT_EQ(bench.sent_[sent_at_report - 1].id, cob::kRpdo1 + kNode);
-  EXPECT_EQ(bench.sent_[sent_at_report], frames::sdo_upload_request(kNode, od::kErrorCode, 0));
+  EXPECT_EQ(bench.sent_[sent_at_report - 1].id, cob::kRpdo1 + kDriveNode);
+  EXPECT_EQ(bench.sent_[sent_at_report], frames::sdo_upload_request(kDriveNode, od::kErrorCode, 0));
   ASSERT_EQ(updates.size(), 1u);
   EXPECT_EQ(updates[0].error_code, 0x4310);
   EXPECT_EQ(updates[0].at, bench.faults_[0].at);
@@ -305,7 +305,7 @@ TEST_F(Cia402StateMachineTest, UnansweredErrorCodeReadLeavesTheFaultAsReported) 
   Bench bench;
   ASSERT_FALSE(bench.bring_up().has_value());
   bench.drop_ = [](const can::CanFrame& f) {
-    return f.id == cob::kEmcy + kNode || f.id == cob::kSdoTx + kNode;
+    return f.id == cob::kEmcy + kDriveNode || f.id == cob::kSdoTx + kDriveNode;
   };
   bench.drive_.inject_emcy(0x4310, bench.now_);
   bench.pump();
@@ -343,7 +343,7 @@ TEST_F(Cia402StateMachineTest, QuickStopHoldsUntilFaultReset) {
   Bench bench;
   ASSERT_FALSE(bench.bring_up().has_value());
   bench.machine_.quick_stop();
-  EXPECT_EQ(bench.sent_.back(), frames::rpdo1(kNode, controlword::kQuickStop, 0));
+  EXPECT_EQ(bench.sent_.back(), frames::rpdo1(kDriveNode, controlword::kQuickStop, 0));
   EXPECT_EQ(bench.machine_.phase(), DrivePhase::kQuickStop);
   EXPECT_FALSE(bench.machine_.set_target_rpm(1.0));
   bench.pump();
@@ -353,12 +353,12 @@ TEST_F(Cia402StateMachineTest, QuickStopHoldsUntilFaultReset) {
 
 TEST_F(Cia402StateMachineTest, FramesOfOtherNodesAreNotClaimed) {
   Bench bench;
-  EXPECT_FALSE(bench.machine_.handle_frame(frames::heartbeat(kNode + 1, NmtState::kOperational),
-                                           bench.now_));
-  EXPECT_TRUE(
-      bench.machine_.handle_frame(frames::heartbeat(kNode, NmtState::kOperational), bench.now_));
+  EXPECT_FALSE(bench.machine_.handle_frame(
+      frames::heartbeat(kDriveNode + 1, NmtState::kOperational), bench.now_));
+  EXPECT_TRUE(bench.machine_.handle_frame(frames::heartbeat(kDriveNode, NmtState::kOperational),
+                                          bench.now_));
   // Claimed but malformed: logged, no state change.
-  EXPECT_TRUE(bench.machine_.handle_frame(relay::test::data_frame(cob::kTpdo1 + kNode, {0x27}),
+  EXPECT_TRUE(bench.machine_.handle_frame(relay::test::data_frame(cob::kTpdo1 + kDriveNode, {0x27}),
                                           bench.now_));
   EXPECT_FALSE(bench.machine_.feedback().has_value());
 }

@@ -16,7 +16,7 @@ namespace {
 namespace frames = relay::test::frames;
 using std::chrono::milliseconds;
 
-constexpr std::uint8_t kNode = 3;
+constexpr std::uint8_t kServerNode = 3;
 
 class SdoClientTest : public ::testing::Test {
  protected:
@@ -46,17 +46,17 @@ class SdoClientTest : public ::testing::Test {
   SteadyTime now_ = SteadyTime{} + std::chrono::hours(1);
   std::vector<can::CanFrame> sent_;
   std::vector<SdoOutcome> outcomes_;
-  SdoClient client_{kNode, [this](const can::CanFrame& f) { sent_.push_back(f); },
+  SdoClient client_{kServerNode, [this](const can::CanFrame& f) { sent_.push_back(f); },
                     milliseconds(100), 2};
 };
 
 TEST_F(SdoClientTest, DownloadIsAcknowledged) {
   ASSERT_TRUE(client_.start(download(od::kProfileAcceleration, 0, 1500, 4), now_, record()));
   ASSERT_EQ(sent_, std::vector<can::CanFrame>{
-                       frames::sdo_download(kNode, od::kProfileAcceleration, 0, 1500, 4)});
+                       frames::sdo_download(kServerNode, od::kProfileAcceleration, 0, 1500, 4)});
   EXPECT_TRUE(client_.busy());
   EXPECT_EQ(client_.deadline(), now_ + milliseconds(100));
-  EXPECT_TRUE(reply(frames::sdo_download_ack(kNode, od::kProfileAcceleration, 0)));
+  EXPECT_TRUE(reply(frames::sdo_download_ack(kServerNode, od::kProfileAcceleration, 0)));
   ASSERT_EQ(outcomes_.size(), 1u);
   EXPECT_EQ(outcomes_[0].status, SdoOutcome::Status::kDone);
   EXPECT_EQ(outcomes_[0].attempts, 1);
@@ -66,11 +66,11 @@ TEST_F(SdoClientTest, DownloadIsAcknowledged) {
 
 TEST_F(SdoClientTest, UploadDeliversTheValue) {
   ASSERT_TRUE(client_.start(upload(od::kErrorCode, 0), now_, record()));
-  EXPECT_EQ(sent_.back(), frames::sdo_upload_request(kNode, od::kErrorCode, 0));
+  EXPECT_EQ(sent_.back(), frames::sdo_upload_request(kServerNode, od::kErrorCode, 0));
   // An acknowledgement is no answer to an upload: still waiting.
-  EXPECT_TRUE(reply(frames::sdo_download_ack(kNode, od::kErrorCode, 0)));
+  EXPECT_TRUE(reply(frames::sdo_download_ack(kServerNode, od::kErrorCode, 0)));
   EXPECT_TRUE(outcomes_.empty());
-  EXPECT_TRUE(reply(frames::sdo_upload_reply(kNode, od::kErrorCode, 0, 0x2310, 2)));
+  EXPECT_TRUE(reply(frames::sdo_upload_reply(kServerNode, od::kErrorCode, 0, 0x2310, 2)));
   ASSERT_EQ(outcomes_.size(), 1u);
   EXPECT_EQ(outcomes_[0].status, SdoOutcome::Status::kDone);
   EXPECT_EQ(outcomes_[0].value, 0x2310u);
@@ -82,14 +82,14 @@ TEST_F(SdoClientTest, OneTransferAtATime) {
   EXPECT_FALSE(client_.start(upload(od::kErrorCode, 0), now_, record()));
   EXPECT_EQ(sent_.size(), 1u);  // the refused one sent nothing
   // A reply for another object is not the pending transfer's: left to the caller.
-  EXPECT_FALSE(reply(frames::sdo_upload_reply(kNode, od::kErrorCode, 0, 1, 2)));
+  EXPECT_FALSE(reply(frames::sdo_upload_reply(kServerNode, od::kErrorCode, 0, 1, 2)));
   EXPECT_TRUE(client_.busy());
-  EXPECT_TRUE(reply(frames::sdo_upload_reply(kNode, od::kStatusword, 0, 0x0237, 2)));
+  EXPECT_TRUE(reply(frames::sdo_upload_reply(kServerNode, od::kStatusword, 0, 0x0237, 2)));
   EXPECT_TRUE(client_.start(upload(od::kErrorCode, 0), now_, record()));
 }
 
 TEST_F(SdoClientTest, NothingPendingMeansUnsolicited) {
-  EXPECT_FALSE(reply(frames::sdo_download_ack(kNode, 0x6040, 0)));
+  EXPECT_FALSE(reply(frames::sdo_download_ack(kServerNode, 0x6040, 0)));
   EXPECT_TRUE(outcomes_.empty());
 }
 
@@ -99,9 +99,9 @@ TEST_F(SdoClientTest, NothingPendingMeansUnsolicited) {
 TEST_F(SdoClientTest, TimeoutRetriesThenFails) {
   ASSERT_TRUE(client_.start(download(od::kRpdo1Communication, 1, 0x80000201, 4), now_, record()));
   const can::CanFrame request =
-      frames::sdo_download(kNode, od::kRpdo1Communication, 1, 0x80000201, 4);
+      frames::sdo_download(kServerNode, od::kRpdo1Communication, 1, 0x80000201, 4);
   const can::CanFrame abort =
-      frames::sdo_client_abort(kNode, od::kRpdo1Communication, 1, sdo_abort::kTimeout);
+      frames::sdo_client_abort(kServerNode, od::kRpdo1Communication, 1, sdo_abort::kTimeout);
   advance(milliseconds(99));
   EXPECT_EQ(sent_.size(), 1u);  // not yet
   advance(milliseconds(1));
@@ -122,7 +122,7 @@ TEST_F(SdoClientTest, TimeoutRetriesThenFails) {
 TEST_F(SdoClientTest, AnswerToARetryCompletes) {
   ASSERT_TRUE(client_.start(upload(od::kModesOfOperationDisplay, 0), now_, record()));
   advance(milliseconds(100));
-  EXPECT_TRUE(reply(frames::sdo_upload_reply(kNode, od::kModesOfOperationDisplay, 0, 3, 1)));
+  EXPECT_TRUE(reply(frames::sdo_upload_reply(kServerNode, od::kModesOfOperationDisplay, 0, 3, 1)));
   ASSERT_EQ(outcomes_.size(), 1u);
   EXPECT_EQ(outcomes_[0].attempts, 2);
   EXPECT_EQ(outcomes_[0].value, 3u);
@@ -130,7 +130,8 @@ TEST_F(SdoClientTest, AnswerToARetryCompletes) {
 
 TEST_F(SdoClientTest, ServerAbortEndsTheTransfer) {
   ASSERT_TRUE(client_.start(download(od::kModesOfOperation, 0, 3, 1), now_, record()));
-  EXPECT_TRUE(reply(frames::sdo_abort(kNode, od::kModesOfOperation, 0, sdo_abort::kInvalidValue)));
+  EXPECT_TRUE(
+      reply(frames::sdo_abort(kServerNode, od::kModesOfOperation, 0, sdo_abort::kInvalidValue)));
   ASSERT_EQ(outcomes_.size(), 1u);
   EXPECT_EQ(outcomes_[0].status, SdoOutcome::Status::kAborted);
   EXPECT_EQ(outcomes_[0].abort_code, sdo_abort::kInvalidValue);
@@ -140,10 +141,11 @@ TEST_F(SdoClientTest, ServerAbortEndsTheTransfer) {
 TEST_F(SdoClientTest, SegmentedUploadIsAbortedTowardsTheServer) {
   ASSERT_TRUE(client_.start(upload(0x1008, 0), now_, record()));
   // scs 2, e = 0, s = 1: a segmented upload of 0x20 bytes.
-  EXPECT_TRUE(reply(relay::test::wire::sdo(0x580 + kNode, 0x41, 0x1008, 0, 0x20)));
+  EXPECT_TRUE(reply(relay::test::wire::sdo(0x580 + kServerNode, 0x41, 0x1008, 0, 0x20)));
   ASSERT_EQ(outcomes_.size(), 1u);
   EXPECT_EQ(outcomes_[0].status, SdoOutcome::Status::kSegmented);
-  EXPECT_EQ(sent_.back(), frames::sdo_client_abort(kNode, 0x1008, 0, sdo_abort::kUnknownCommand));
+  EXPECT_EQ(sent_.back(),
+            frames::sdo_client_abort(kServerNode, 0x1008, 0, sdo_abort::kUnknownCommand));
 }
 
 TEST_F(SdoClientTest, UnsupervisedTransferHasNoDeadline) {
@@ -162,7 +164,7 @@ TEST_F(SdoClientTest, CancelForgetsWithoutSendingOrCompleting) {
   EXPECT_FALSE(client_.busy());
   advance(milliseconds(1000));
   EXPECT_EQ(sent_.size(), 1u);
-  EXPECT_FALSE(reply(frames::sdo_upload_reply(kNode, od::kStatusword, 0, 0x0237, 2)));
+  EXPECT_FALSE(reply(frames::sdo_upload_reply(kServerNode, od::kStatusword, 0, 0x0237, 2)));
   EXPECT_TRUE(outcomes_.empty());
 }
 

@@ -29,8 +29,6 @@ namespace {
 using std::chrono::milliseconds;
 using Seqs = std::vector<std::int64_t>;
 
-constexpr std::int32_t kRobot = 1;
-
 struct ClassResult {
   std::string name;
   AckTally tally;

@@ -29,16 +29,12 @@ namespace {
 
 using std::chrono::milliseconds;
 
-constexpr std::int32_t kRobot = 1;
-constexpr milliseconds kAckLimit{5000};
-constexpr milliseconds kWheelLimit{8000};
 constexpr milliseconds kFaultLimit{12000};
 
 // Table 1 of the mobile-robot paper, motors 1..4 (the specification these tests check against).
 constexpr std::array<int, 4> kLeftSigns{+1, -1, -1, +1};
 constexpr std::array<int, 4> kClockwiseSigns{+1, -1, +1, -1};
 constexpr std::array<int, 4> kForwardSigns{+1, +1, +1, +1};
-constexpr std::array<double, 4> kStopped{0.0, 0.0, 0.0, 0.0};
 constexpr double kStoppedToleranceRpm = 1.0;
 
 std::array<double, 4> mode_rpm(MovementMode mode, double speed_mps) {

@@ -26,10 +26,6 @@ namespace {
 
 using std::chrono::milliseconds;
 
-constexpr std::int32_t kRobot = 1;
-constexpr milliseconds kAckLimit{8000};
-constexpr milliseconds kWheelLimit{8000};
-constexpr std::array<double, 4> kStopped{0.0, 0.0, 0.0, 0.0};
 constexpr std::int64_t kForever = std::numeric_limits<std::int64_t>::max();
 
 std::string reason_of(db::Connection& conn, std::int64_t seq) {

@@ -12,14 +12,21 @@
 
 #include "command_issuer.hpp"
 #include "relay/cli/child_process.hpp"
-#include "relay/db/connection.hpp"
 #include "relay/command.hpp"
+#include "relay/db/connection.hpp"
 #include "relay/signing/key_files.hpp"
 #include "target_frames.hpp"
 
 namespace relay::e2e {
 
 using cli::ChildProcess;
+
+// What every end-to-end test drives: robot 1, and the generous deadlines its waits fail at
+// (an ack normally lands in milliseconds, the wheels in a few hundred).
+inline constexpr std::int32_t kRobot = 1;
+inline constexpr std::chrono::milliseconds kAckLimit{8000};
+inline constexpr std::chrono::milliseconds kWheelLimit{8000};
+inline constexpr std::array<double, 4> kStopped{0.0, 0.0, 0.0, 0.0};
 
 // The robot's lower computer on one machine: relay-sim-drive emulating the USB-CAN adapter on
 // a pseudo-terminal in a private directory (logging every frame the drives receive), and

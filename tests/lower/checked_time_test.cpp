@@ -6,9 +6,12 @@
 #include <limits>
 
 #include "relay/lower/number_text.hpp"
+#include "test_times.hpp"
 
 namespace relay::lower {
 namespace {
+
+using test::at_us;
 
 using std::chrono::microseconds;
 using std::chrono::milliseconds;
@@ -16,10 +19,6 @@ using std::chrono::steady_clock;
 
 constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
 constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
-
-TimePoint at_us(std::int64_t us) {
-  return TimePoint(microseconds(us));
-}
 
 TEST(CheckedTime, DifferencesThatDoNotFitAreEmptyNotWrapped) {
   EXPECT_EQ(checked_difference(at_us(5), at_us(3)), microseconds(2));

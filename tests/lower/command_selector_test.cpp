@@ -7,11 +7,12 @@
 #include <map>
 
 #include "relay/lower/command_cursor.hpp"
+#include "test_times.hpp"
 
 namespace relay::lower {
 namespace {
 
-const TimePoint kNow = TimePoint(std::chrono::seconds(1'800'000'000));
+using test::kNow;
 
 Command row(std::int64_t seq, const std::string& mode, double speed, int ttl_ms = 500) {
   Command c;
@@ -25,7 +26,7 @@ Command row(std::int64_t seq, const std::string& mode, double speed, int ttl_ms 
   return as_stored(c);
 }
 
-CommandValidator validator() {
+CommandValidator unsigned_validator() {
   SigningPolicy unsigned_ok;
   unsigned_ok.require_signatures = false;
   return CommandValidator(1, {}, mecanum::MecanumKinematics{}, std::move(unsigned_ok));
@@ -38,7 +39,7 @@ std::vector<FetchedRow> newest_first(std::vector<Command> rows) {
 }
 
 TEST(PlanBatch, NewestValidRunsNewerInvalidOnesAreAckedAndEverythingOlderIsOneRange) {
-  const CommandValidator v = validator();
+  const CommandValidator v = unsigned_validator();
   const auto rows =
       newest_first({row(11, "forward", 0.2), row(12, "forward", 9.0), row(13, "left", 0.2),
                     row(14, "backward", 0.2, -10), row(15, "sideways", 0.2)});
@@ -58,7 +59,7 @@ TEST(PlanBatch, NewestValidRunsNewerInvalidOnesAreAckedAndEverythingOlderIsOneRa
 }
 
 TEST(PlanBatch, UnreadableRowsAreRejectedWithTheirReasonAndNothingValidMeansNothingRuns) {
-  const CommandValidator v = validator();
+  const CommandValidator v = unsigned_validator();
   std::vector<FetchedRow> rows = newest_first({row(3, "forward", 0.2, -1)});
   rows.insert(rows.begin(),
               FetchedRow{row(4, "forward", 0.2), "expires_at is not a representable time"});
@@ -152,7 +153,7 @@ class ReadLoop : public ::testing::Test {
   }
 
   static constexpr int kLimit = 64;
-  const CommandValidator validator_ = validator();
+  const CommandValidator validator_ = unsigned_validator();
   std::map<std::int64_t, Command> table_;
   std::map<std::int64_t, AckStatus> acks_;
   CommandCursor cursor_{0};

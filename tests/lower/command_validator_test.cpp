@@ -6,20 +6,19 @@
 #include <limits>
 
 #include "relay/signing/key_files.hpp"
+#include "test_times.hpp"
 
 namespace relay::lower {
 namespace {
 
-const TimePoint kNow = TimePoint(std::chrono::seconds(1'800'000'000));
+using test::at_us;
+using test::kNow;
+
 constexpr std::int64_t kInt64Min = std::numeric_limits<std::int64_t>::min();
 constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
 // extract(epoch FROM ...) * 1e6 of the overflow row of issue 10, as the fetch sends them.
 constexpr std::int64_t k4713BcUs = -210863520000000000;
 constexpr std::int64_t k294000AdUs = 9215576668800000000;
-
-TimePoint at_us(std::int64_t us) {
-  return TimePoint(std::chrono::microseconds(us));
-}
 
 Command mode_command(std::int64_t seq, const std::string& mode, std::optional<double> speed) {
   Command c;
