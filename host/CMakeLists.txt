@@ -3,6 +3,7 @@ add_subdirectory(perception)
 add_subdirectory(laser)
 add_subdirectory(decision)
 add_subdirectory(fusion)
+add_subdirectory(conveyor)
 
 # The host computer's daemon: laser, decisions, command writer, over the outbox.
 add_library(relay_host
