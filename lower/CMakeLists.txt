@@ -1,5 +1,6 @@
 add_subdirectory(can)
 add_subdirectory(canopen)
+add_subdirectory(firmata)
 
 # The lower computer: command polling, validation, acks, watchdog. Never links OpenCV.
 add_library(relay_lower
