@@ -1,7 +1,9 @@
-# Command signatures (canonical bytes, sign/verify, rotation), key files and the relay-keys tool.
+# Command signatures (canonical bytes, sign/verify, rotation) of robot and arm commands, key
+# files and the relay-keys tool.
 add_executable(signing_test
   canonical_command_test.cpp
   command_signature_test.cpp
+  arm_command_signature_test.cpp
   key_files_test.cpp
   relay_keys_cli_test.cpp
 )

@@ -28,11 +28,12 @@ bool is_plain_login_name(const std::string& name) {
 int add_login_command(const std::vector<std::string>& args) {
   namespace po = cli::po;
   po::options_description options("relay-db add-login KIND NAME [options]");
-  options.add_options()("kind", po::value<std::string>(), "host, robot, analyst or operator")(
+  options.add_options()("kind", po::value<std::string>(), "host, robot, arm, analyst or operator")(
       "name", po::value<std::string>(), "login name: lowercase letters, digits and _")(
       "robot", po::value<int>(), "the robot a robot login speaks for")(
+      "arm", po::value<int>(), "the arm an arm login speaks for")(
       "connection-limit", po::value<int>(),
-      "most sessions at once (default host 8, robot 4, analyst 10, operator 4)")(
+      "most sessions at once (default host 8, robot 4, arm 4, analyst 10, operator 4)")(
       "db", po::value<std::string>(),
       "libpq DSN of the database owner (default: $RELAY_DB, then the embedded cluster)");
   cli::add_common_options(options);
@@ -50,9 +51,10 @@ int add_login_command(const std::vector<std::string>& args) {
   }
   const std::string kind = vm["kind"].as<std::string>();
   const std::string name = vm["name"].as<std::string>();
-  if (kind != "host" && kind != "robot" && kind != "analyst" && kind != "operator") {
+  if (kind != "host" && kind != "robot" && kind != "arm" && kind != "analyst" &&
+      kind != "operator") {
     throw cli::UsageError("add-login: kind \"" + kind +
-                          "\" is not host, robot, analyst or operator");
+                          "\" is not host, robot, arm, analyst or operator");
   }
   if (!is_plain_login_name(name)) {
     throw cli::UsageError(
@@ -66,13 +68,22 @@ int add_login_command(const std::vector<std::string>& args) {
   }
   if (vm.count("robot") && vm["robot"].as<int>() < 1)
     throw cli::UsageError("--robot must be positive");
+  if (kind == "arm" && !vm.count("arm"))
+    throw cli::UsageError("add-login: an arm login needs --arm N");
+  if (kind != "arm" && vm.count("arm")) {
+    throw cli::UsageError("add-login: --arm is only for arm logins");
+  }
+  if (vm.count("arm") && vm["arm"].as<int>() < 1) throw cli::UsageError("--arm must be positive");
   if (vm.count("connection-limit") && vm["connection-limit"].as<int>() < 1) {
     throw cli::UsageError("--connection-limit must be at least 1");
   }
   db::Params params;
   params.add(name).add(kind);
+  // relay_provision_login's third argument is the robot of a robot login, the arm of an arm's.
   if (vm.count("robot")) {
     params.add(static_cast<std::int64_t>(vm["robot"].as<int>()));
+  } else if (vm.count("arm")) {
+    params.add(static_cast<std::int64_t>(vm["arm"].as<int>()));
   } else {
     params.add_null();
   }
@@ -103,6 +114,7 @@ int add_login_command(const std::vector<std::string>& args) {
       db::Params().add(name));
   std::cout << kind << " login " << name << " in " << made.text(0, 1);
   if (vm.count("robot")) std::cout << " for robot " << vm["robot"].as<int>();
+  if (vm.count("arm")) std::cout << " for arm " << vm["arm"].as<int>();
   std::cout << ", connection limit " << made.text(0, 0);
   if (!made.is_null(0, 2)) std::cout << "; " << made.text(0, 2);
   std::cout << "\n";

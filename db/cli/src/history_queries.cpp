@@ -24,6 +24,14 @@ bool takes_time(const NamedQuery& q) {
   return false;
 }
 
+// The pick cell's questions (--cell, --arm) ask of tables this benchmark does not fill.
+bool asks_of_the_robot(const NamedQuery& q) {
+  for (const std::string& f : q.flags) {
+    if (f == "cell" || f == "arm") return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::vector<QueryTiming> time_named_queries(db::Connection& conn, std::int32_t robot_id,
@@ -32,6 +40,7 @@ std::vector<QueryTiming> time_named_queries(db::Connection& conn, std::int32_t r
   std::filesystem::create_directories(explain_dir);
   std::vector<QueryTiming> out;
   for (const NamedQuery& q : named_queries()) {
+    if (!asks_of_the_robot(q)) continue;
     for (const QuerySpan& span : spans) {
       QueryTiming t;
       t.query = q.name;

@@ -64,6 +64,35 @@ const std::vector<NamedQuery>& named_queries() {
        "round(x_m::numeric, 4) AS x_m, round(y_m::numeric, 4) AS y_m "
        "FROM scan_points_xy($1::integer, $2::timestamptz)",
        {"robot", "at"}},
+      // The pick cell (schema/017).
+      {"parts-per-minute",
+       "parts the cell's camera saw per minute between --from and --to, and how many were new",
+       "SELECT minute, parts_seen, parts_new, observations "
+       "FROM parts_seen_per_minute($1::integer, $2::timestamptz, $3::timestamptz)",
+       {"cell", "from", "to"}},
+      {"belt-speed",
+       "the cell's belt speed between --from and --to in buckets of --bucket-s seconds",
+       "SELECT bucket, estimates, round(mean_mm_s::numeric, 3) AS mean_mm_s, "
+       "round(min_mm_s::numeric, 3) AS min_mm_s, round(max_mm_s::numeric, 3) AS max_mm_s "
+       "FROM belt_speed_over_time($1::integer, $2::timestamptz, $3::timestamptz, $4::integer)",
+       {"cell", "from", "to", "bucket-s"}},
+      {"arm-picks",
+       "picks the arm was commanded, attempted, made and missed with pick times between --from "
+       "and --to",
+       "SELECT arm_id, pick_commands, attempted, picked, missed, "
+       "round(success_ratio::numeric, 4) AS success_ratio "
+       "FROM arm_picks_between($1::integer, $2::timestamptz, $3::timestamptz)",
+       {"arm", "from", "to"}},
+      {"arm-commands",
+       "every arm command issued between --from and --to with its ack, latencies and how late "
+       "the arm was at the pick point",
+       "SELECT seq, part_id, gripper, rule, issued_at, at_pick_time, status, reason, "
+       "pick_outcome, round(receive_latency_ms * 1000.0) / 1000.0 AS receive_ms, "
+       "round(execute_latency_ms * 1000.0) / 1000.0 AS execute_ms, "
+       "round(pick_lateness_ms * 1000.0) / 1000.0 AS pick_late_ms "
+       "FROM arm_command_latency WHERE arm_id = $1::integer AND issued_at >= $2::timestamptz "
+       "AND (issued_at < $3::timestamptz OR $3::timestamptz = 'infinity') ORDER BY seq",
+       {"arm", "from", "to"}},
   };
   return queries;
 }

@@ -29,11 +29,14 @@ int query_command(const std::vector<std::string>& args) {
       "db", po::value<std::string>(),
       "libpq DSN (default: $RELAY_DB, then the embedded cluster's analyst login)")(
       "robot", po::value<int>()->default_value(1), "robot id")(
+      "cell", po::value<int>()->default_value(1), "pick cell id")(
+      "arm", po::value<int>()->default_value(1), "arm id")(
       "from", po::value<std::string>()->default_value("-infinity"), "start time (timestamptz)")(
       "to", po::value<std::string>()->default_value("infinity"), "end time (timestamptz)")(
       "at", po::value<std::string>()->default_value("now"), "time to look near (timestamptz)")(
       "within", po::value<int>()->default_value(500), "obstacle distance (mm)")(
       "window", po::value<int>()->default_value(2000), "time either side of --at (ms)")(
+      "bucket-s", po::value<int>()->default_value(60), "bucket of a time series (s)")(
       "format", po::value<std::string>()->default_value("table"), "table or csv")(
       "list", "list the named queries");
   cli::add_common_options(options);
@@ -54,7 +57,8 @@ int query_command(const std::vector<std::string>& args) {
   const OutputFormat format = parse_output_format(vm["format"].as<std::string>());
   db::Params params;
   for (const std::string& flag : query->flags) {
-    if (flag == "robot" || flag == "within" || flag == "window") {
+    if (flag == "robot" || flag == "cell" || flag == "arm" || flag == "within" ||
+        flag == "window" || flag == "bucket-s") {
       params.add(static_cast<std::int64_t>(vm[flag].as<int>()));
     } else {
       params.add(vm[flag].as<std::string>());
@@ -68,7 +72,7 @@ int query_command(const std::vector<std::string>& args) {
     result = conn.exec(query->sql, params);
   } catch (const db::DbError& e) {
     // 22007/22008: a --from/--to/--at the server cannot read as a time is the user's input;
-    // 22023: a value the query refuses (a negative --window).
+    // 22023: a value the query refuses (a negative --window, a --bucket-s of 0).
     if (e.sqlstate() == "22007" || e.sqlstate() == "22008" || e.sqlstate() == "22023") {
       throw cli::UsageError(e.what());
     }

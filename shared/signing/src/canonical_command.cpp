@@ -17,11 +17,27 @@
 // as NaN and the payload it gets is not something the host controls. Text is length-prefixed so
 // that moving bytes from one field into its neighbour changes the signed bytes. -0.0 and 0.0
 // stay distinct: PostgreSQL keeps the sign, so both sides see the same bits.
+//
+// An arm command (schema/016_arm_commands.sql), version 1, with the same encodings:
+//
+//   "relay-arm-command-v1" 0x00    its own domain tag: a robot command's signature can never
+//                                  verify as an arm command's, nor the reverse
+//   arm_id       int32             binds the signature to one arm ...
+//   seq          int64             ... and to one slot of its command sequence
+//   issued_at    int64             microseconds since the Unix epoch
+//   expires_at   int64             microseconds since the Unix epoch
+//   at_pick_time int64             microseconds since the Unix epoch
+//   base_deg, shoulder_deg, elbow_deg   8 bytes of IEEE-754 binary64 each
+//   gripper      uint32 length + bytes
+//   part_id      uint8 presence (0 or 1), then when present int64
+//   rule         uint32 length + bytes
+//   key_id       uint32 length + bytes
 #include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "relay/signing/arm_command.hpp"
 #include "relay/signing/command_signature.hpp"
 
 namespace relay::signing {
@@ -29,6 +45,7 @@ namespace relay::signing {
 namespace {
 
 constexpr std::string_view kDomainTag = "relay-command-v1";
+constexpr std::string_view kArmDomainTag = "relay-arm-command-v1";
 constexpr std::uint64_t kCanonicalNan = 0x7ff8000000000000ULL;
 
 class CanonicalWriter {
@@ -76,6 +93,27 @@ std::vector<std::uint8_t> canonical_command_bytes(const Command& command, std::s
   w.f64(command.twist.vx_mps);
   w.f64(command.twist.vy_mps);
   w.f64(command.twist.wz_radps);
+  w.text(command.rule);
+  w.text(key_id);
+  return w.take();
+}
+
+std::vector<std::uint8_t> canonical_arm_command_bytes(const ArmCommand& command,
+                                                      std::string_view key_id) {
+  CanonicalWriter w;
+  w.raw(kArmDomainTag);
+  w.u8(0);
+  w.i32(command.arm_id);
+  w.i64(command.seq);
+  w.i64(command.issued_at.time_since_epoch().count());
+  w.i64(command.expires_at.time_since_epoch().count());
+  w.i64(command.at_pick_time.time_since_epoch().count());
+  w.f64(command.base_deg);
+  w.f64(command.shoulder_deg);
+  w.f64(command.elbow_deg);
+  w.text(command.gripper);
+  w.u8(command.part_id ? 1 : 0);
+  if (command.part_id) w.i64(*command.part_id);
   w.text(command.rule);
   w.text(key_id);
   return w.take();

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "relay/signing/arm_command.hpp"
 #include "relay/signing/command_signature.hpp"
 #include "sodium_init.hpp"
 
@@ -23,15 +24,32 @@ CommandSigner::~CommandSigner() {
   sodium_memzero(secret_key_.data(), secret_key_.size());
 }
 
-Signature CommandSigner::sign(const Command& command) const {
-  const std::vector<std::uint8_t> message = canonical_command_bytes(command, key_id_);
+namespace {
+
+Signature sign_message(const std::vector<std::uint8_t>& message, const SecretKey& secret_key) {
   Signature signature{};
   crypto_sign_detached(signature.data(), nullptr, message.data(), message.size(),
-                       secret_key_.data());
+                       secret_key.data());
   return signature;
 }
 
+}  // namespace
+
+Signature CommandSigner::sign(const Command& command) const {
+  return sign_message(canonical_command_bytes(command, key_id_), secret_key_);
+}
+
 void CommandSigner::sign_in_place(Command& command) const {
+  const Signature signature = sign(command);
+  command.key_id = key_id_;
+  command.signature.assign(signature.begin(), signature.end());
+}
+
+Signature CommandSigner::sign(const ArmCommand& command) const {
+  return sign_message(canonical_arm_command_bytes(command, key_id_), secret_key_);
+}
+
+void CommandSigner::sign_in_place(ArmCommand& command) const {
   const Signature signature = sign(command);
   command.key_id = key_id_;
   command.signature.assign(signature.begin(), signature.end());

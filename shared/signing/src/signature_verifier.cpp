@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "relay/signing/arm_command.hpp"
 #include "relay/signing/command_signature.hpp"
 #include "sodium_init.hpp"
 
@@ -35,21 +36,38 @@ void SignatureVerifier::add_key(std::string key_id, const PublicKey& public_key)
   }
 }
 
-Verification SignatureVerifier::verify(const Command& command) const {
-  if (command.key_id.empty() && command.signature.empty()) return Verification::kUnsigned;
-  if (command.key_id.empty() || command.key_id.size() > kMaxKeyIdBytes ||
-      command.signature.size() != kSignatureBytes) {
+namespace {
+
+// The checks every kind of command gets, in the same order: shape first, then the key, and only
+// then are the canonical bytes made (by `message`) and the signature checked.
+template <class Keys, class Message>
+Verification verify_signed(const Keys& keys, const std::string& key_id,
+                           const std::vector<std::uint8_t>& signature, Message&& message) {
+  if (key_id.empty() && signature.empty()) return Verification::kUnsigned;
+  if (key_id.empty() || key_id.size() > kMaxKeyIdBytes || signature.size() != kSignatureBytes) {
     return Verification::kMalformed;
   }
-  const auto it = keys_.find(command.key_id);
-  if (it == keys_.end()) return Verification::kUnknownKey;
+  const auto it = keys.find(key_id);
+  if (it == keys.end()) return Verification::kUnknownKey;
   detail::ensure_sodium();
-  const std::vector<std::uint8_t> message = canonical_command_bytes(command, command.key_id);
-  if (crypto_sign_verify_detached(command.signature.data(), message.data(), message.size(),
+  const std::vector<std::uint8_t> bytes = message();
+  if (crypto_sign_verify_detached(signature.data(), bytes.data(), bytes.size(),
                                   it->second.data()) != 0) {
     return Verification::kBadSignature;
   }
   return Verification::kValid;
+}
+
+}  // namespace
+
+Verification SignatureVerifier::verify(const Command& command) const {
+  return verify_signed(keys_, command.key_id, command.signature,
+                       [&] { return canonical_command_bytes(command, command.key_id); });
+}
+
+Verification SignatureVerifier::verify(const ArmCommand& command) const {
+  return verify_signed(keys_, command.key_id, command.signature,
+                       [&] { return canonical_arm_command_bytes(command, command.key_id); });
 }
 
 }  // namespace relay::signing
