@@ -55,6 +55,10 @@ CommandFetcher::~CommandFetcher() {
 void CommandFetcher::start() {
   if (thread_.joinable()) return;
   stopping_ = false;
+  // spdlog makes its registry on first use behind a static guard whose fast path is inside the
+  // uninstrumented libspdlog; made here, before the thread exists, the thread's first log is
+  // ordered after it for ThreadSanitizer as it already is for the hardware.
+  spdlog::default_logger_raw();
   thread_ = std::thread([this] { run(); });
 }
 

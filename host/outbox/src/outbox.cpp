@@ -75,6 +75,10 @@ void Outbox::start() {
   std::lock_guard lock(mutex_);
   if (writer_.joinable()) return;
   stopping_ = false;
+  // spdlog makes its registry on first use behind a static guard whose fast path is inside the
+  // uninstrumented libspdlog; made here, before the thread exists, the thread's first log is
+  // ordered after it for ThreadSanitizer as it already is for the hardware.
+  spdlog::default_logger_raw();
   writer_ = std::thread([this] { run(); });
 }
 

@@ -34,6 +34,10 @@ void PerceptionRunner::start() {
     started_at_ = std::chrono::steady_clock::now();
   }
   spdlog::info("perception runner: started on {}", source_->describe());
+  // spdlog makes its registry on first use behind a static guard whose fast path is inside the
+  // uninstrumented libspdlog; made here, before the thread exists, the thread's first log is
+  // ordered after it for ThreadSanitizer as it already is for the hardware.
+  spdlog::default_logger_raw();
   thread_ = std::thread([this] { run(); });
 }
 
