@@ -105,14 +105,8 @@ BoardResult decode_board_sysex(const Frame& frame) {
       return decode_pin_state(frame, payload);
     case kStringData: {
       StringData text;
-      switch (detail::get_text(payload, text.text)) {
-        case detail::TextError::kHalfPair:
-          return malformed_board(frame, "string ends in half a 7-bit pair");
-        case detail::TextError::kBeyondByte:
-          return malformed_board(frame, "string character beyond 8 bits");
-        case detail::TextError::kNone:
-          break;
-      }
+      const std::string_view problem = detail::get_string_data(payload, text.text);
+      if (!problem.empty()) return malformed_board(frame, problem);
       return BoardMessage(std::move(text));
     }
     default:

@@ -73,14 +73,8 @@ HostResult decode_host_sysex(const Frame& frame) {
       return HostMessage(SamplingInterval{detail::get_14bit(payload[0], payload[1])});
     case kStringData: {
       StringData text;
-      switch (detail::get_text(payload, text.text)) {
-        case detail::TextError::kHalfPair:
-          return malformed_host(frame, "string ends in half a 7-bit pair");
-        case detail::TextError::kBeyondByte:
-          return malformed_host(frame, "string character beyond 8 bits");
-        case detail::TextError::kNone:
-          break;
-      }
+      const std::string_view problem = detail::get_string_data(payload, text.text);
+      if (!problem.empty()) return malformed_host(frame, problem);
       return HostMessage(std::move(text));
     }
     default:

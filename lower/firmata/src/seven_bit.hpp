@@ -61,6 +61,19 @@ inline TextError get_text(std::span<const std::uint8_t> pairs, std::string& text
   return TextError::kNone;
 }
 
+// A STRING_DATA payload, either direction: empty when the text was read, else what is wrong.
+inline std::string_view get_string_data(std::span<const std::uint8_t> payload, std::string& text) {
+  switch (get_text(payload, text)) {
+    case TextError::kHalfPair:
+      return "string ends in half a 7-bit pair";
+    case TextError::kBeyondByte:
+      return "string character beyond 8 bits";
+    case TextError::kNone:
+      break;
+  }
+  return {};
+}
+
 inline bool all_data_bytes(std::span<const std::uint8_t> bytes) {
   for (const std::uint8_t b : bytes) {
     if (b > 0x7F) return false;

@@ -1,35 +1,34 @@
 #include "relay/firmata/stream_decoder.hpp"
 
-namespace relay::firmata {
-namespace {
+#include <type_traits>
 
-template <typename Result, typename Decode>
-std::vector<Result> interpret(std::vector<FrameSplitter::Item>& frames, Decode decode) {
+namespace relay::firmata {
+
+template <typename Message>
+StreamDecoder<Message>::StreamDecoder(std::size_t max_sysex_bytes)
+    : splitter_(std::is_same_v<Message, BoardMessage> ? Direction::kToHost : Direction::kToBoard,
+                max_sysex_bytes) {}
+
+template <typename Message>
+std::vector<typename StreamDecoder<Message>::Result> StreamDecoder<Message>::feed(
+    std::span<const std::uint8_t> bytes) {
+  splitter_.feed(bytes, frames_);
   std::vector<Result> results;
-  results.reserve(frames.size());
-  for (FrameSplitter::Item& item : frames) {
-    if (item.has_value()) {
-      results.push_back(decode(*item));
-    } else {
+  results.reserve(frames_.size());
+  for (FrameSplitter::Item& item : frames_) {
+    if (!item.has_value()) {
       results.push_back(Unexpected(item.error()));
+    } else if constexpr (std::is_same_v<Message, BoardMessage>) {
+      results.push_back(decode_board_message(*item));
+    } else {
+      results.push_back(decode_host_message(*item));
     }
   }
-  frames.clear();
+  frames_.clear();
   return results;
 }
 
-}  // namespace
-
-std::vector<BoardStreamDecoder::Result> BoardStreamDecoder::feed(
-    std::span<const std::uint8_t> bytes) {
-  splitter_.feed(bytes, frames_);
-  return interpret<Result>(frames_, decode_board_message);
-}
-
-std::vector<HostStreamDecoder::Result> HostStreamDecoder::feed(
-    std::span<const std::uint8_t> bytes) {
-  splitter_.feed(bytes, frames_);
-  return interpret<Result>(frames_, decode_host_message);
-}
+template class StreamDecoder<BoardMessage>;
+template class StreamDecoder<HostMessage>;
 
 }  // namespace relay::firmata

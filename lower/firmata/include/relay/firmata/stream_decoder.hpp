@@ -1,6 +1,6 @@
 #pragma once
 
-// Byte streams to messages, one class per direction: a FrameSplitter for the framing and the
+// Byte streams to messages, one decoder per direction: a FrameSplitter for the framing and the
 // direction's decode_*_message for the meaning. Results come in stream order and do not depend
 // on how the bytes were chunked.
 
@@ -17,13 +17,14 @@
 
 namespace relay::firmata {
 
-// Host side: what the board sends.
-class BoardStreamDecoder {
+// One direction's decoder: Message is BoardMessage on the host side (what the board sends) and
+// HostMessage on the board side (what the host sends).
+template <typename Message>
+class StreamDecoder {
  public:
-  using Result = Expected<BoardMessage, DecodeError>;
+  using Result = Expected<Message, DecodeError>;
 
-  explicit BoardStreamDecoder(std::size_t max_sysex_bytes = kMaxSysexBytes)
-      : splitter_(Direction::kToHost, max_sysex_bytes) {}
+  explicit StreamDecoder(std::size_t max_sysex_bytes = kMaxSysexBytes);
 
   std::vector<Result> feed(std::span<const std::uint8_t> bytes);
   std::size_t buffered() const { return splitter_.buffered(); }
@@ -34,21 +35,10 @@ class BoardStreamDecoder {
   std::vector<FrameSplitter::Item> frames_;
 };
 
-// Board side: what the host sends.
-class HostStreamDecoder {
- public:
-  using Result = Expected<HostMessage, DecodeError>;
+using BoardStreamDecoder = StreamDecoder<BoardMessage>;
+using HostStreamDecoder = StreamDecoder<HostMessage>;
 
-  explicit HostStreamDecoder(std::size_t max_sysex_bytes = kMaxSysexBytes)
-      : splitter_(Direction::kToBoard, max_sysex_bytes) {}
-
-  std::vector<Result> feed(std::span<const std::uint8_t> bytes);
-  std::size_t buffered() const { return splitter_.buffered(); }
-  void reset() { splitter_.reset(); }
-
- private:
-  FrameSplitter splitter_;
-  std::vector<FrameSplitter::Item> frames_;
-};
+extern template class StreamDecoder<BoardMessage>;
+extern template class StreamDecoder<HostMessage>;
 
 }  // namespace relay::firmata
